@@ -1,0 +1,57 @@
+"""Ground contact: contact spheres of the character against the plane y = 0.
+
+Every collision shape is reduced to contact spheres in its body frame:
+a sphere is one, a capsule its two end spheres, a box its corner and edge
+points (radius 0). The contact point is the sphere's lowest point.
+
+Normal: penalty spring-damper F_n = max(0, k_n d - c_n v_n), d = depth [m],
+v_n = normal velocity [m/s]; it never pulls.
+Tangential: an anchored spring-damper. Each point in contact keeps its
+extension u = p - anchor (tangent plane), integrated from the velocity of the
+body's material point at the contact (so a rolling sphere does not stretch
+it): F_t = -k_t u - c_t v_t. While |F_t| <= mu F_n the point sticks; beyond,
+F_t is clamped onto the cone and the anchor follows (u is reset so the spring
+gives exactly the clamped force): Coulomb sliding. The anchor's travel is
+summed per point in ``contact_slide`` [m].
+"""
+
+import warp as wp
+
+from .spatial import ZERO, f64, force_at_point, point_velocity, vec3
+from .types import DataArrays, ModelArrays, StateArrays
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def eval_ground_contacts(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays, origin: vec3):
+    """Add ground contact forces of candidate ``cid`` to data.body_fext (spatial, about o).
+
+    Reads the kinematics in ``data``; updates state.contact_disp and
+    state.contact_slide; writes data.contact_normal_force [N].
+    """
+    up = vec3(ZERO, f64(1.0), ZERO)
+    dt = model.timestep
+    for j in range(model.contact_body.shape[0]):
+        b = model.contact_body[j]
+        center = data.body_pos[cid, b] + wp.quat_rotate(data.body_rot[cid, b], model.contact_pos[j])
+        p = center - model.contact_radius[j] * up
+        depth = -p[1]
+        u = vec3(ZERO, ZERO, ZERO)
+        fn = ZERO
+        if depth > ZERO:
+            v = point_velocity(data.body_twist[cid, b], p - origin)
+            fn = wp.max(model.contact_kn * depth - model.contact_cn * v[1], ZERO)
+            vt = vec3(v[0], ZERO, v[2])
+            u = state.contact_disp[cid, j] + vt * dt
+            ft = -model.contact_kt * u - model.contact_ct * vt
+            cone = model.contact_mu[j] * fn
+            mag = wp.length(ft)
+            if mag > cone:
+                ft = ft * (cone / mag)
+                u_slid = -(ft + model.contact_ct * vt) / model.contact_kt
+                state.contact_slide[cid, j] = state.contact_slide[cid, j] + wp.length(u_slid - u)
+                u = u_slid
+            data.body_fext[cid, b] = data.body_fext[cid, b] + force_at_point(p - origin, ft + fn * up)
+        state.contact_disp[cid, j] = u
+        data.contact_normal_force[cid, j] = fn

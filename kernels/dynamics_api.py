@@ -1,0 +1,74 @@
+"""Kernels behind the dynamics API (no contact, no liquid, gravity on).
+
+One thread per candidate: forward kinematics, ABA forward dynamics, RNEA
+inverse dynamics and the CRBA mass matrix (warpwalk.forward_dynamics, ...).
+External forces are whatever data.body_fext holds (zero from the API).
+"""
+
+import warp as wp
+
+from .spatial import f64
+from .tree import eval_aba, eval_crba, eval_kinematics, eval_rnea
+from .types import DataArrays, ModelArrays
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel
+def compute_forward_dynamics(
+    model: ModelArrays,
+    q_in: wp.array2d(dtype=f64),
+    qd_in: wp.array2d(dtype=f64),
+    tau_in: wp.array2d(dtype=f64),
+    data: DataArrays,
+    qdd_out: wp.array2d(dtype=f64),
+    cid_offset: int,
+):
+    """qdd = M^-1 (tau - C + J^T f_ext) for each candidate (ABA)."""
+    cid = wp.tid() + cid_offset
+    eval_kinematics(cid, model, q_in, qd_in, data)
+    eval_aba(cid, model, tau_in, data, qdd_out)
+
+
+@wp.kernel
+def compute_inverse_dynamics(
+    model: ModelArrays,
+    q_in: wp.array2d(dtype=f64),
+    qd_in: wp.array2d(dtype=f64),
+    qdd_in: wp.array2d(dtype=f64),
+    data: DataArrays,
+    tau_out: wp.array2d(dtype=f64),
+    cid_offset: int,
+):
+    """tau = M qdd + C - J^T f_ext for each candidate (RNEA)."""
+    cid = wp.tid() + cid_offset
+    eval_kinematics(cid, model, q_in, qd_in, data)
+    eval_rnea(cid, model, qdd_in, data, tau_out)
+
+
+@wp.kernel
+def compute_mass_matrix(
+    model: ModelArrays,
+    q_in: wp.array2d(dtype=f64),
+    qd_in: wp.array2d(dtype=f64),
+    data: DataArrays,
+    mass_out: wp.array3d(dtype=f64),
+    cid_offset: int,
+):
+    """Joint-space mass matrix M(q) for each candidate (CRBA)."""
+    cid = wp.tid() + cid_offset
+    eval_kinematics(cid, model, q_in, qd_in, data)
+    eval_crba(cid, model, data, mass_out)
+
+
+@wp.kernel
+def compute_body_kinematics(
+    model: ModelArrays,
+    q_in: wp.array2d(dtype=f64),
+    qd_in: wp.array2d(dtype=f64),
+    data: DataArrays,
+    cid_offset: int,
+):
+    """World poses and twists of every body (data.body_rot, body_pos, body_twist)."""
+    cid = wp.tid() + cid_offset
+    eval_kinematics(cid, model, q_in, qd_in, data)

@@ -1,0 +1,208 @@
+"""Joint models: one switch on joint type per function (jcalc_* in Featherstone's terms).
+
+Generalized coordinates follow MuJoCo (SPEC section 2):
+
+- FREE  (root): q = position (3) + quaternion (w, x, y, z); qd = linear velocity
+  of the body origin in world axes (3) + angular velocity in the body frame (3).
+- BALL: q = quaternion (w, x, y, z) of child relative to parent; qd = angular
+  velocity of child relative to parent in the child frame.
+- HINGE: angle and rate about ``axis0`` (parent frame = child frame at rest).
+- UNIVERSAL: rotation about ``axis0`` (parent frame), then about ``axis1``
+  (child frame); two angles and rates.
+
+Every body frame sits at the body's centre of mass and is aligned with the
+world at the rest pose, so the rest relative orientation is the identity.
+"""
+
+import warp as wp
+
+from .spatial import ONE, ZERO, f64, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
+
+wp.set_module_options({"enable_backward": False})
+
+JOINT_FREE = wp.constant(0)
+JOINT_BALL = wp.constant(1)
+JOINT_HINGE = wp.constant(2)
+JOINT_UNIVERSAL = wp.constant(3)
+
+
+@wp.func
+def joint_dof_count(jtype: int) -> int:
+    """Number of velocity DOFs of a joint type."""
+    if jtype == JOINT_FREE:
+        return 6
+    if jtype == JOINT_BALL:
+        return 3
+    if jtype == JOINT_UNIVERSAL:
+        return 2
+    return 1
+
+
+@wp.func
+def joint_rotation(jtype: int, q: wp.array2d(dtype=f64), cid: int, qs: int, axis0: vec3, axis1: vec3) -> quat:
+    """Orientation of the child relative to the parent (FREE: the root's world orientation)."""
+    if jtype == JOINT_FREE:
+        return wp.normalize(quat_from_wxyz(q[cid, qs + 3], q[cid, qs + 4], q[cid, qs + 5], q[cid, qs + 6]))
+    if jtype == JOINT_BALL:
+        return wp.normalize(quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3]))
+    if jtype == JOINT_HINGE:
+        return wp.quat_from_axis_angle(axis0, q[cid, qs])
+    return wp.quat_from_axis_angle(axis0, q[cid, qs]) * wp.quat_from_axis_angle(axis1, q[cid, qs + 1])
+
+
+@wp.func
+def joint_dof_axis(jtype: int, k: int, rot_parent: quat, rot_child: quat, axis0: vec3, axis1: vec3) -> vec3:
+    """World rotation axis of DOF k of a BALL, HINGE or UNIVERSAL joint."""
+    if jtype == JOINT_BALL:
+        e = vec3(ZERO, ZERO, ZERO)
+        e[k] = ONE
+        return wp.quat_rotate(rot_child, e)
+    if jtype == JOINT_HINGE:
+        return wp.quat_rotate(rot_child, axis0)
+    if k == 0:
+        return wp.quat_rotate(rot_parent, axis0)
+    return wp.quat_rotate(rot_child, axis1)
+
+
+@wp.func
+def joint_dof_moves_with_parent(jtype: int, k: int) -> bool:
+    """True if DOF k's axis is fixed in a frame moving with the parent's twist
+    (the first axis of a universal joint); otherwise it is fixed in the child.
+    Sets the velocity-product term c = sum_k V_frame(k) x S_k qd_k."""
+    return jtype == JOINT_UNIVERSAL and k == 0
+
+
+@wp.func
+def joint_integrate(
+    jtype: int, q: wp.array2d(dtype=f64), qd: wp.array2d(dtype=f64), cid: int, qs: int, ds: int, dt: f64
+):
+    """Advance one joint's coordinates by dt [s] with its (already updated) velocities.
+
+    Rotations use the exponential map and are renormalized.
+    """
+    if jtype == JOINT_FREE:
+        for k in range(3):
+            q[cid, qs + k] = q[cid, qs + k] + dt * qd[cid, ds + k]
+        r = quat_from_wxyz(q[cid, qs + 3], q[cid, qs + 4], q[cid, qs + 5], q[cid, qs + 6])
+        r = quat_integrate(r, vec3(qd[cid, ds + 3], qd[cid, ds + 4], qd[cid, ds + 5]), dt)
+        q[cid, qs + 3] = r[3]
+        q[cid, qs + 4] = r[0]
+        q[cid, qs + 5] = r[1]
+        q[cid, qs + 6] = r[2]
+    elif jtype == JOINT_BALL:
+        r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
+        r = quat_integrate(r, vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2]), dt)
+        q[cid, qs] = r[3]
+        q[cid, qs + 1] = r[0]
+        q[cid, qs + 2] = r[1]
+        q[cid, qs + 3] = r[2]
+    else:
+        for k in range(joint_dof_count(jtype)):
+            q[cid, qs + k] = q[cid, qs + k] + dt * qd[cid, ds + k]
+
+
+@wp.func
+def ball_swing_twist_angles(r: quat, swing_axis: vec3, twist_axis: vec3) -> vec3:
+    """(swing1, swing2, twist) angles [rad] of a ball joint rotation r.
+
+    Swing-twist decomposition r = swing * twist with the twist about
+    ``twist_axis`` (child frame); swing angles are the components of the swing
+    rotation vector along ``swing_axis`` and ``swing_axis x twist_axis``.
+    """
+    v = vec3(r[0], r[1], r[2])
+    p = wp.dot(v, twist_axis)
+    tw = wp.normalize(quat(p * twist_axis[0], p * twist_axis[1], p * twist_axis[2], r[3]))
+    if wp.abs(p) + wp.abs(r[3]) < f64(1.0e-12):
+        tw = quat(ZERO, ZERO, ZERO, ONE)
+    sw = r * wp.quat_inverse(tw)
+    s = quat_rotvec(sw)
+    t = quat_rotvec(tw)
+    return vec3(wp.dot(s, swing_axis), wp.dot(s, wp.cross(swing_axis, twist_axis)), wp.dot(t, twist_axis))
+
+
+@wp.func
+def soft_limit_torque(x: f64, rate: f64, lower: f64, upper: f64, stiffness: f64, damping: f64) -> f64:
+    """Penalty torque [N m] of a one-sided soft limit: k * violation - d * rate, only while violated
+    and never pulling the coordinate further out of range."""
+    t = ZERO
+    if x < lower:
+        t = stiffness * (lower - x) - damping * rate
+        t = wp.max(t, ZERO)
+    elif x > upper:
+        t = stiffness * (upper - x) - damping * rate
+        t = wp.min(t, ZERO)
+    return t
+
+
+@wp.func
+def joint_limit_forces(
+    jtype: int,
+    q: wp.array2d(dtype=f64),
+    qd: wp.array2d(dtype=f64),
+    cid: int,
+    qs: int,
+    ds: int,
+    axis0: vec3,
+    axis1: vec3,
+    dof_limit_lower: wp.array(dtype=f64),
+    dof_limit_upper: wp.array(dtype=f64),
+    limit_stiffness: f64,
+    limit_damping: f64,
+    tau: wp.array2d(dtype=f64),
+):
+    """Add soft joint-limit torques to ``tau`` (stated model, see README).
+
+    HINGE / UNIVERSAL: per angle. BALL: swing-twist angles, each limited
+    separately; its torque acts about the swing axis, the second swing axis and
+    the twist axis (child frame). FREE joints have no limits.
+    """
+    if jtype == JOINT_BALL:
+        r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
+        ang = ball_swing_twist_angles(r, axis0, axis1)
+        w = vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2])
+        a1 = wp.cross(axis0, axis1)
+        lo = ds
+        t = soft_limit_torque(ang[0], wp.dot(w, axis0), dof_limit_lower[lo], dof_limit_upper[lo], limit_stiffness, limit_damping) * axis0
+        t = t + soft_limit_torque(ang[1], wp.dot(w, a1), dof_limit_lower[lo + 1], dof_limit_upper[lo + 1], limit_stiffness, limit_damping) * a1
+        t = t + soft_limit_torque(ang[2], wp.dot(w, axis1), dof_limit_lower[lo + 2], dof_limit_upper[lo + 2], limit_stiffness, limit_damping) * axis1
+        for k in range(3):
+            tau[cid, ds + k] = tau[cid, ds + k] + t[k]
+    elif jtype != JOINT_FREE:
+        for k in range(joint_dof_count(jtype)):
+            tau[cid, ds + k] = tau[cid, ds + k] + soft_limit_torque(
+                q[cid, qs + k],
+                qd[cid, ds + k],
+                dof_limit_lower[ds + k],
+                dof_limit_upper[ds + k],
+                limit_stiffness,
+                limit_damping,
+            )
+
+
+@wp.func
+def joint_pd_forces(
+    jtype: int,
+    q: wp.array2d(dtype=f64),
+    qd: wp.array2d(dtype=f64),
+    q_target: wp.array2d(dtype=f64),
+    cid: int,
+    tid: int,
+    qs: int,
+    ds: int,
+    dof_kp: wp.array2d(dtype=f64),
+    dof_kd: wp.array2d(dtype=f64),
+    pid: int,
+    tau: wp.array2d(dtype=f64),
+):
+    """Add joint-space PD torques tau = kp (q_target - q) - kd qd (BALL: rotation-vector error
+    in the child frame). ``tid``/``pid`` index the per-candidate target and gain rows. FREE: none."""
+    if jtype == JOINT_BALL:
+        r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
+        rt = quat_from_wxyz(q_target[tid, qs], q_target[tid, qs + 1], q_target[tid, qs + 2], q_target[tid, qs + 3])
+        e = quat_rotvec(wp.quat_inverse(r) * rt)
+        for k in range(3):
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * e[k] - dof_kd[pid, ds + k] * qd[cid, ds + k]
+    elif jtype != JOINT_FREE:
+        for k in range(joint_dof_count(jtype)):
+            err = q_target[tid, qs + k] - q[cid, qs + k]
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * err - dof_kd[pid, ds + k] * qd[cid, ds + k]

@@ -1,0 +1,96 @@
+"""Kernel-side data groups, kept apart as in Newton and mujoco_warp.
+
+- ModelArrays: static character data, shared by all candidates (read only).
+- StateArrays: time-varying state of N candidates, advanced by the step kernels.
+- DataArrays: per-candidate scratch computed from the state each step.
+
+Array shapes: nb bodies, nq / nv generalized coordinates / velocities, ncp
+contact points, N candidates (first dimension). Units SI; world frame y up.
+"""
+
+import warp as wp
+
+from .spatial import f64, quat, spmat, spvec, vec3
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.struct
+class ModelArrays:
+    """Static character data."""
+
+    body_parent: wp.array(dtype=int)  # parent body, -1 for the root (nb,)
+    body_jtype: wp.array(dtype=int)  # joint type of the body's parent joint (nb,)
+    body_q_start: wp.array(dtype=int)  # first qpos index of that joint (nb,)
+    body_qd_start: wp.array(dtype=int)  # first qvel index of that joint (nb,)
+    body_anchor_parent: wp.array(dtype=vec3)  # joint anchor in the parent frame [m] (nb,)
+    body_anchor_child: wp.array(dtype=vec3)  # joint anchor in the child frame [m] (nb,)
+    body_axis0: wp.array(dtype=vec3)  # hinge / universal first / ball swing axis (nb,)
+    body_axis1: wp.array(dtype=vec3)  # universal second / ball twist axis (nb,)
+    body_mass: wp.array(dtype=f64)  # [kg] (nb,)
+    body_inertia: wp.array(dtype=vec3)  # principal inertia about the CoM, body axes [kg m^2] (nb,)
+    dof_limit_lower: wp.array(dtype=f64)  # [rad] (nv,)
+    dof_limit_upper: wp.array(dtype=f64)  # [rad] (nv,)
+    dof_tau_max: wp.array(dtype=f64)  # actuator torque limit [N m], 0 = unactuated (nv,)
+    contact_body: wp.array(dtype=int)  # body of each contact sphere (ncp,)
+    contact_pos: wp.array(dtype=vec3)  # contact sphere centre, body frame [m] (ncp,)
+    contact_radius: wp.array(dtype=f64)  # contact sphere radius [m] (ncp,)
+    contact_mu: wp.array(dtype=f64)  # Coulomb friction coefficient (ncp,)
+    contact_kn: f64  # normal stiffness [N/m]
+    contact_cn: f64  # normal damping [N s/m]
+    contact_kt: f64  # tangential stiffness [N/m]
+    contact_ct: f64  # tangential damping [N s/m]
+    limit_stiffness: f64  # soft joint-limit stiffness [N m/rad]
+    limit_damping: f64  # soft joint-limit damping [N m s/rad]
+    gravity: vec3  # [m/s^2]
+    timestep: f64  # [s]
+
+
+@wp.struct
+class StateArrays:
+    """Time-varying state of N candidates."""
+
+    q: wp.array2d(dtype=f64)  # generalized coordinates, MuJoCo qpos layout (N, nq)
+    qd: wp.array2d(dtype=f64)  # generalized velocities, MuJoCo qvel layout (N, nv)
+    contact_disp: wp.array2d(dtype=vec3)  # contact point minus its anchor [m] (N, ncp)
+    contact_slide: wp.array2d(dtype=f64)  # accumulated anchor travel [m] (N, ncp)
+    time: wp.array(dtype=f64)  # simulated time [s] (N,)
+    failed: wp.array(dtype=int)  # 1 once the state went non-finite; then frozen (N,)
+
+
+@wp.struct
+class DataArrays:
+    """Per-step scratch derived from the state (world axes, spatial quantities about o)."""
+
+    body_rot: wp.array2d(dtype=quat)  # world orientation (N, nb)
+    body_pos: wp.array2d(dtype=vec3)  # world CoM position [m] (N, nb)
+    body_twist: wp.array2d(dtype=spvec)  # spatial velocity (w, v_o) (N, nb)
+    body_bias: wp.array2d(dtype=spvec)  # velocity-product acceleration c (N, nb)
+    body_inertia_o: wp.array2d(dtype=spmat)  # spatial inertia about o (N, nb)
+    dof_motion: wp.array2d(dtype=spvec)  # motion subspace columns S (N, nv)
+    body_fext: wp.array2d(dtype=spvec)  # external spatial force about o [N m, N] (N, nb)
+    body_art_inertia: wp.array2d(dtype=spmat)  # ABA articulated inertia (N, nb)
+    body_art_bias: wp.array2d(dtype=spvec)  # ABA articulated bias force (N, nb)
+    dof_u_force: wp.array2d(dtype=spvec)  # ABA U = I^A S (N, nv)
+    body_dinv: wp.array2d(dtype=spmat)  # ABA (S^T I^A S)^-1, top-left block (N, nb)
+    dof_u: wp.array2d(dtype=f64)  # ABA u = tau - S^T p^A (N, nv)
+    body_acc: wp.array2d(dtype=spvec)  # spatial acceleration + a_0 (N, nb)
+    body_force: wp.array2d(dtype=spvec)  # RNEA body force (N, nb)
+    body_composite: wp.array2d(dtype=spmat)  # CRBA composite inertia (N, nb)
+    contact_normal_force: wp.array2d(dtype=f64)  # ground normal force per contact point [N] (N, ncp)
+    tau: wp.array2d(dtype=f64)  # applied generalized force (N, nv)
+    qdd: wp.array2d(dtype=f64)  # generalized acceleration (N, nv)
+
+
+@wp.struct
+class JointControlArrays:
+    """Joint-space commands; rows are per candidate or one shared row (index cid % rows).
+
+    tau = ctrl_tau + ctrl_kp (ctrl_q_target - q) - ctrl_kd qd, then clamped to the
+    actuator limits (the root's 6 DOFs are unactuated).
+    """
+
+    ctrl_tau: wp.array2d(dtype=f64)  # feed-forward generalized force (1|N, nv)
+    ctrl_q_target: wp.array2d(dtype=f64)  # PD target pose, qpos layout (1|N, nq)
+    ctrl_kp: wp.array2d(dtype=f64)  # PD stiffness [N m/rad] (1|N, nv)
+    ctrl_kd: wp.array2d(dtype=f64)  # PD damping [N m s/rad] (1|N, nv)

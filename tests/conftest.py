@@ -1,0 +1,79 @@
+"""Shared fixtures. Warp caches compiled kernels on disk, so each kernel module
+compiles once per machine; the model is built once per test session."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import warpwalk as ww
+from warpwalk.character import load_character_config
+from warpwalk.model import build_model
+from warpwalk.poses import axis_angle_quat, standing_pose
+
+
+@pytest.fixture(scope="session")
+def model():
+    return ww.load_character()
+
+
+def variant(**changes):
+    """The default Bip with some top-level config fields replaced (e.g. gravity)."""
+    return build_model(dataclasses.replace(load_character_config(), **changes))
+
+
+def random_states(model, n, rng, scale_qd=2.0, scale_tau=20.0):
+    """Random configurations (random unit quaternions for free and ball joints), velocities, torques."""
+    q = np.tile(model.q_rest, (n, 1))
+    qs = model.body_q_start.numpy()
+    for i, t in enumerate(model.joint_types):
+        s = qs[i]
+        if t == "free":
+            q[:, s : s + 3] += rng.normal(size=(n, 3))
+            quat = rng.normal(size=(n, 4))
+            q[:, s + 3 : s + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        elif t == "ball":
+            quat = rng.normal(size=(n, 4))
+            q[:, s : s + 4] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        elif t == "hinge":
+            q[:, s] = rng.uniform(-2, 2, n)
+        else:
+            q[:, s : s + 2] = rng.uniform(-2, 2, (n, 2))
+    return q, rng.normal(size=(n, model.nv)) * scale_qd, rng.normal(size=(n, model.nv)) * scale_tau
+
+
+# Joint-space PD hold that keeps the Bip standing: stiff enough at the ankles to
+# beat the gravitational stiffness m g h ~ 750 N m/rad, with damping kept below
+# the explicit-integration limit kd dt / I < 2 on the light distal bodies.
+HOLD_GAINS = {
+    "torso": (1000, 50), "head": (200, 20), "lUpperArm": (20, 5), "rUpperArm": (20, 5),
+    "lLowerArm": (5, 1), "rLowerArm": (5, 1), "lUpperLeg": (1000, 50), "rUpperLeg": (1000, 50),
+    "lLowerLeg": (1000, 30), "rLowerLeg": (1000, 30), "lFoot": (1500, 10), "rFoot": (1500, 10),
+    "lToes": (10, 0.5), "rToes": (10, 0.5),
+}  # fmt: skip
+
+
+def hold_gains(model):
+    kp, kd = np.zeros(model.nv), np.zeros(model.nv)
+    ds = model.body_qd_start.numpy()
+    for b, (p, d) in HOLD_GAINS.items():
+        i = model.body_index(b)
+        n = {"ball": 3, "hinge": 1, "universal": 2}[model.joint_types[i]]
+        kp[ds[i] : ds[i] + n], kd[ds[i] : ds[i] + n] = p, d
+        if model.joint_types[i] == "universal":
+            kd[ds[i] + 1] = 2.0  # foot roll axis: tiny inertia
+    return kp, kd
+
+
+def run_cli(*args, timeout=600):
+    """Run ``warpwalk ARGS`` in a subprocess; returns CompletedProcess (text)."""
+    return subprocess.run(
+        [sys.executable, "-m", "warpwalk", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+__all__ = ["axis_angle_quat", "hold_gains", "random_states", "run_cli", "standing_pose", "variant"]

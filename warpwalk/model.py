@@ -1,0 +1,234 @@
+"""Model: the static, shared description of a character as flat Warp arrays.
+
+Bodies are in depth-first order of the tree (children in the order their
+joints appear in the config), which fixes the qpos/qvel layout (SPEC section 2)
+and matches the exported MJCF. Array attribute names equal the kernel argument
+names that read them (see ``launch.bind``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
+from .runtime import DEVICE
+from .kernels.types import ModelArrays
+
+JOINT_TYPES = {"free": 0, "ball": 1, "hinge": 2, "universal": 3}
+JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}
+JOINT_NV = {"free": 6, "ball": 3, "hinge": 1, "universal": 2}
+
+
+@dataclass
+class Model:
+    """Static character data shared by every candidate.
+
+    Shapes: nb bodies, nv velocity DOFs, nq position coordinates, ncp contact points.
+    """
+
+    config: CharacterConfig
+    body_names: list[str]
+    joint_names: list[str]  # per body: the joint to its parent ("root" for the free joint)
+    joint_types: list[str]  # per body
+    dof_names: list[str]  # per velocity DOF, e.g. "lHip:1"
+    q_rest: np.ndarray  # rest pose (nq,)
+    shapes: list[tuple[int, ShapeConfig]]  # (body index, shape), in body order
+    nb: int
+    nq: int
+    nv: int
+    ncp: int
+    # Model arrays (Warp, float64 unless noted):
+    body_parent: wp.array  # parent body index, -1 for the root, int32 (nb,)
+    body_jtype: wp.array  # joint type code (kernels/joints.py), int32 (nb,)
+    body_q_start: wp.array  # first qpos index of the body's joint, int32 (nb,)
+    body_qd_start: wp.array  # first qvel index of the body's joint, int32 (nb,)
+    body_anchor_parent: wp.array  # joint anchor in the parent frame [m], vec3 (nb,)
+    body_anchor_child: wp.array  # joint anchor in the child frame [m], vec3 (nb,)
+    body_axis0: wp.array  # hinge axis / universal first axis / ball swing axis, vec3 (nb,)
+    body_axis1: wp.array  # universal second axis / ball twist axis, vec3 (nb,)
+    body_mass: wp.array  # [kg] (nb,)
+    body_inertia: wp.array  # principal inertia about the CoM, body axes [kg m^2], vec3 (nb,)
+    dof_limit_lower: wp.array  # [rad] (nv,)
+    dof_limit_upper: wp.array  # [rad] (nv,)
+    dof_tau_max: wp.array  # torque limit [N m] (nv,); the root's 6 DOFs: 0 (unactuated)
+    contact_body: wp.array  # body of each contact point, int32 (ncp,)
+    contact_pos: wp.array  # contact sphere centre in the body frame [m], vec3 (ncp,)
+    contact_radius: wp.array  # contact sphere radius [m] (0 for box points) (ncp,)
+    contact_mu: wp.array  # Coulomb friction coefficient (ncp,)
+    gravity: wp.vec3d = field(default=None)  # [m/s^2]
+    timestep: float = 0.0  # [s]
+    contact_kn: float = 0.0  # normal stiffness [N/m]
+    contact_cn: float = 0.0  # normal damping [N s/m]
+    contact_kt: float = 0.0  # tangential stiffness [N/m]
+    contact_ct: float = 0.0  # tangential damping [N s/m]
+    limit_stiffness: float = 0.0  # [N m/rad]
+    limit_damping: float = 0.0  # [N m s/rad]
+    arrays: ModelArrays = field(default=None)  # the arrays above as one kernel struct
+
+    def __post_init__(self):
+        a = ModelArrays()
+        for name in ModelArrays.cls.__annotations__:
+            setattr(a, name, getattr(self, name))
+        self.arrays = a
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass [kg]."""
+        return float(self.body_mass.numpy().sum())
+
+    def body_index(self, name: str) -> int:
+        return self.body_names.index(name)
+
+
+def _dfs_order(cfg: CharacterConfig) -> list[tuple[str, JointConfig | None]]:
+    children: dict[str, list[JointConfig]] = {}
+    for j in cfg.joint:
+        children.setdefault(j.parent, []).append(j)
+    order: list[tuple[str, JointConfig | None]] = []
+
+    def visit(body: str, joint: JointConfig | None):
+        order.append((body, joint))
+        for j in children.get(body, []):
+            visit(j.child, j)
+
+    visit(cfg.root, None)
+    return order
+
+
+def box_contact_points(lo, hi, spacing: float) -> list[tuple[float, float, float]]:
+    """Corners of an axis-aligned box plus points along every edge no more than ``spacing`` apart.
+
+    Against a plane the deepest point of a box is always a corner, so corners
+    detect every penetration; the edge points spread the support force along
+    the sole so that a box landing on an edge or resting flat gets a force
+    distribution (and centre of pressure) close to the continuous one.
+    """
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    corners = [np.array([(lo, hi)[(c >> a) & 1][a] for a in range(3)]) for c in range(8)]
+    pts = [tuple(c) for c in corners]
+    for c in range(8):
+        for a in range(3):
+            if (c >> a) & 1:
+                continue
+            p0 = corners[c]
+            p1 = corners[c | (1 << a)]
+            n = max(1, math.ceil((hi[a] - lo[a]) / spacing - 1e-9))
+            for k in range(1, n):
+                pts.append(tuple(p0 + (p1 - p0) * k / n))
+    return pts
+
+
+def build_model(cfg: CharacterConfig) -> Model:
+    """Build the Model arrays from a validated character config."""
+    order = _dfs_order(cfg)
+    bodies = {b.name: b for b in cfg.body}
+    names = [b for b, _ in order]
+    parent, jtype, qs, ds = [], [], [], []
+    a_par, a_chi, ax0, ax1 = [], [], [], []
+    lo, hi, tmax, dof_names, jnames, jtypes = [], [], [], [], [], []
+    nq = nv = 0
+    for body, j in order:
+        t = "free" if j is None else j.type
+        parent.append(-1 if j is None else names.index(j.parent))
+        jtype.append(JOINT_TYPES[t])
+        qs.append(nq)
+        ds.append(nv)
+        nq += JOINT_NQ[t]
+        nv += JOINT_NV[t]
+        jnames.append("root" if j is None else j.name)
+        jtypes.append(t)
+        zero = (0.0, 0.0, 0.0)
+        if j is None:
+            a_par.append(zero), a_chi.append(zero), ax0.append(zero), ax1.append(zero)
+            lo += [-np.inf] * 6
+            hi += [np.inf] * 6
+            tmax += [0.0] * 6
+            dof_names += [f"root:{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")]
+            continue
+        a_par.append(j.pos_in_parent)
+        a_chi.append(j.pos_in_child)
+        if t == "ball":
+            ax0.append(j.swing_axis), ax1.append(j.twist_axis)
+        elif t == "hinge":
+            ax0.append(j.axis), ax1.append(zero)
+        else:
+            ax0.append(j.axis_parent), ax1.append(j.axis_child)
+        n = JOINT_NV[t]
+        lo += list(j.limits[0::2])
+        hi += list(j.limits[1::2])
+        tmax += [j.torque_limit] * n
+        dof_names += [f"{j.name}:{k}" for k in range(n)] if n > 1 else [j.name]
+
+    q_rest = np.zeros(nq)
+    q_rest[0:3] = cfg.root_position
+    for t, s in zip(jtypes, qs):
+        if t == "free":
+            q_rest[s + 3] = 1.0
+        elif t == "ball":
+            q_rest[s] = 1.0
+
+    shapes = [(i, s) for i, b in enumerate(names) for s in bodies[b].shapes]
+    cb, cp, cr, cm = [], [], [], []
+    for i, s in shapes:
+        mu = bodies[names[i]].friction
+        if s.type == "sphere":
+            prims = [(s.center, s.radius)]
+        elif s.type == "capsule":
+            prims = [(s.p1, s.radius), (s.p2, s.radius)]
+        else:
+            prims = [(p, 0.0) for p in box_contact_points(s.corner_min, s.corner_max, cfg.contact.box_edge_spacing)]
+        for c, r in prims:
+            cb.append(i), cp.append(c), cr.append(r), cm.append(mu)
+
+    def arr(x, dtype):
+        return wp.array(np.asarray(x, dtype=np.int32 if dtype is int else np.float64), dtype=dtype, device=DEVICE)
+
+    c = cfg.contact
+    return Model(
+        config=cfg,
+        body_names=names,
+        joint_names=jnames,
+        joint_types=jtypes,
+        dof_names=dof_names,
+        q_rest=q_rest,
+        shapes=shapes,
+        nb=len(names),
+        nq=nq,
+        nv=nv,
+        ncp=len(cb),
+        body_parent=arr(parent, int),
+        body_jtype=arr(jtype, int),
+        body_q_start=arr(qs, int),
+        body_qd_start=arr(ds, int),
+        body_anchor_parent=arr(a_par, wp.vec3d),
+        body_anchor_child=arr(a_chi, wp.vec3d),
+        body_axis0=arr(ax0, wp.vec3d),
+        body_axis1=arr(ax1, wp.vec3d),
+        body_mass=arr([bodies[b].mass for b in names], wp.float64),
+        body_inertia=arr([bodies[b].principal_inertia for b in names], wp.vec3d),
+        dof_limit_lower=arr(lo, wp.float64),
+        dof_limit_upper=arr(hi, wp.float64),
+        dof_tau_max=arr(tmax, wp.float64),
+        contact_body=arr(cb, int),
+        contact_pos=arr(cp, wp.vec3d),
+        contact_radius=arr(cr, wp.float64),
+        contact_mu=arr(cm, wp.float64),
+        gravity=wp.vec3d(*cfg.gravity),
+        timestep=cfg.timestep,
+        contact_kn=c.normal_stiffness,
+        contact_cn=c.normal_damping,
+        contact_kt=c.tangential_stiffness,
+        contact_ct=c.tangential_damping,
+        limit_stiffness=cfg.joint_limits.stiffness,
+        limit_damping=cfg.joint_limits.damping,
+    )
+
+
+def load_character(path: str | Path | None = None) -> Model:
+    """Load a character TOML (default: the embedded Cartwheel-3D Bip) into a Model."""
+    return build_model(load_character_config(path))

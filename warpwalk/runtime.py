@@ -1,0 +1,63 @@
+"""Warp runtime set-up: CPU device, quiet logging, one compile notice per kernel.
+
+warpwalk is a CPU product: every kernel runs on Warp's "cpu" device, one thread
+per candidate. Compiled kernels are cached by Warp (``wp.config.kernel_cache_dir``);
+the first run compiles them and says so once on stderr.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+
+import warp as wp
+
+DEVICE = "cpu"
+
+
+def _init_quietly() -> None:
+    """wp.init() without its banner, and without the native "no CUDA driver" line that
+    every CPU-only machine would print (warpwalk never uses CUDA)."""
+    wp.config.log_level = wp.LOG_WARNING
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        sys.stderr.flush()
+        os.dup2(devnull, 2)
+        wp.init()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+_init_quietly()
+
+_ready: set[int] = set()
+_lock = threading.Lock()
+
+
+def prepare(kernel) -> None:
+    """Load (compiling if not cached) the module of ``kernel``; tell the user if it takes a while."""
+    key = id(kernel)
+    if key in _ready:
+        return
+    with _lock:
+        if key in _ready:
+            return
+        notice = threading.Timer(
+            1.0,
+            lambda: print(
+                f"warpwalk: compiling Warp kernels ({kernel.key}); first run only, cached afterwards...",
+                file=sys.stderr,
+                flush=True,
+            ),
+        )
+        notice.daemon = True
+        notice.start()
+        try:
+            wp.load_module(kernel.module, device=DEVICE)
+        finally:
+            notice.cancel()
+        _ready.add(key)

@@ -1,0 +1,124 @@
+"""Host-side containers for the time-varying State, the per-step Data scratch and
+joint-space Control of N candidates (kernel structs in kernels/types.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .errors import UserError
+from .kernels.types import DataArrays, JointControlArrays, StateArrays
+from .model import Model
+from .runtime import DEVICE
+
+
+def _zeros(shape, dtype):
+    return wp.zeros(shape, dtype=dtype, device=DEVICE)
+
+
+def as_batch(x, width: int, name: str, rows: int | None = None) -> np.ndarray:
+    """float64 (rows, width) copy of ``x`` (a (width,) vector becomes one row); shape errors are UserErrors."""
+    a = np.array(x, dtype=np.float64, copy=True)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != width:
+        raise UserError(f"{name}: expected shape (N, {width}) or ({width},), got {np.shape(x)}")
+    if rows is not None and a.shape[0] not in (1, rows):
+        raise UserError(f"{name}: expected 1 or {rows} rows, got {a.shape[0]}")
+    return a
+
+
+def _struct(cls, arrays: dict):
+    s = cls()
+    for k, v in arrays.items():
+        setattr(s, k, v)
+    return s
+
+
+class State:
+    """Time-varying state of N candidates (Warp arrays; ``.q``/``.qd`` are (N, nq)/(N, nv) float64)."""
+
+    def __init__(self, model: Model, q0: np.ndarray, qd0: np.ndarray | None = None):
+        q0 = as_batch(q0, model.nq, "q0")
+        n = q0.shape[0]
+        qd0 = np.zeros((n, model.nv)) if qd0 is None else as_batch(qd0, model.nv, "qd0", rows=n)
+        qd0 = np.broadcast_to(qd0, (n, model.nv))
+        self.n = n
+        self.arrays = _struct(
+            StateArrays,
+            dict(
+                q=wp.array(q0, dtype=wp.float64, device=DEVICE),
+                qd=wp.array(np.ascontiguousarray(qd0), dtype=wp.float64, device=DEVICE),
+                contact_disp=_zeros((n, model.ncp), wp.vec3d),
+                contact_slide=_zeros((n, model.ncp), wp.float64),
+                time=_zeros(n, wp.float64),
+                failed=_zeros(n, wp.int32),
+            ),
+        )
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.arrays.q.numpy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self.arrays.qd.numpy()
+
+    @property
+    def failed(self) -> np.ndarray:
+        return self.arrays.failed.numpy().astype(bool)
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.arrays.time.numpy()
+
+
+def make_data(model: Model, n: int) -> DataArrays:
+    """Per-step scratch for n candidates (about 25 kB each for the Bip)."""
+    nb, nv, ncp = model.nb, model.nv, model.ncp
+    sv, sm = wp.spatial_vectord, wp.spatial_matrixd
+    return _struct(
+        DataArrays,
+        dict(
+            body_rot=_zeros((n, nb), wp.quatd),
+            body_pos=_zeros((n, nb), wp.vec3d),
+            body_twist=_zeros((n, nb), sv),
+            body_bias=_zeros((n, nb), sv),
+            body_inertia_o=_zeros((n, nb), sm),
+            dof_motion=_zeros((n, nv), sv),
+            body_fext=_zeros((n, nb), sv),
+            body_art_inertia=_zeros((n, nb), sm),
+            body_art_bias=_zeros((n, nb), sv),
+            dof_u_force=_zeros((n, nv), sv),
+            body_dinv=_zeros((n, nb), sm),
+            dof_u=_zeros((n, nv), wp.float64),
+            body_acc=_zeros((n, nb), sv),
+            body_force=_zeros((n, nb), sv),
+            body_composite=_zeros((n, nb), sm),
+            contact_normal_force=_zeros((n, ncp), wp.float64),
+            tau=_zeros((n, nv), wp.float64),
+            qdd=_zeros((n, nv), wp.float64),
+        ),
+    )
+
+
+def make_joint_control(model: Model, n: int, tau=None, q_target=None, kp=None, kd=None) -> JointControlArrays:
+    """Joint-space commands: feed-forward ``tau`` (N|1, nv) and/or a PD hold of ``q_target``
+    (N|1, nq) with gains ``kp``, ``kd`` (N|1, nv or scalars). Missing parts are zero."""
+    tau = np.zeros((1, model.nv)) if tau is None else as_batch(tau, model.nv, "tau", rows=n)
+    if q_target is None:
+        q_target, kp, kd = model.q_rest, 0.0, 0.0
+    q_target = as_batch(q_target, model.nq, "q_target", rows=n)
+    kp = as_batch(np.broadcast_to(np.asarray(kp, float), (model.nv,)) if np.ndim(kp) == 0 else kp, model.nv, "kp", n)
+    kd = as_batch(np.broadcast_to(np.asarray(kd, float), (model.nv,)) if np.ndim(kd) == 0 else kd, model.nv, "kd", n)
+    if kp.shape[0] != kd.shape[0]:
+        raise UserError("kp and kd: need the same number of rows")
+    if not (np.isfinite(q_target).all() and np.isfinite(kp).all() and np.isfinite(kd).all()):
+        raise UserError("q_target, kp, kd: must be finite")
+
+    def arr(a):
+        return wp.array(a, dtype=wp.float64, device=DEVICE)
+
+    return _struct(
+        JointControlArrays, dict(ctrl_tau=arr(tau), ctrl_q_target=arr(q_target), ctrl_kp=arr(kp), ctrl_kd=arr(kd))
+    )
