@@ -1,4 +1,4 @@
-"""Kernels behind the dynamics API (no contact, no liquid, gravity on).
+"""Kernels behind the dynamics and liquid API (no contact; gravity on).
 
 One thread per candidate: forward kinematics, ABA forward dynamics, RNEA
 inverse dynamics and the CRBA mass matrix (warpwalk.forward_dynamics, ...).
@@ -7,9 +7,10 @@ External forces are whatever data.body_fext holds (zero from the API).
 
 import warp as wp
 
+from .liquid import eval_liquid_forces, liquid_at
 from .spatial import f64
 from .tree import eval_aba, eval_crba, eval_kinematics, eval_rnea
-from .types import DataArrays, ModelArrays
+from .types import DataArrays, LiquidArrays, ModelArrays
 
 wp.set_module_options({"enable_backward": False})
 
@@ -72,3 +73,19 @@ def compute_body_kinematics(
     """World poses and twists of every body (data.body_rot, body_pos, body_twist)."""
     cid = wp.tid() + cid_offset
     eval_kinematics(cid, model, q_in, qd_in, data)
+
+
+@wp.kernel
+def compute_liquid_wrench(
+    model: ModelArrays,
+    liquid: LiquidArrays,
+    q_in: wp.array2d(dtype=f64),
+    qd_in: wp.array2d(dtype=f64),
+    data: DataArrays,
+    cid_offset: int,
+):
+    """Liquid drag and buoyancy per body (data.body_drag, body_buoyancy; spatial, about o) at t = 0."""
+    cid = wp.tid() + cid_offset
+    eval_kinematics(cid, model, q_in, qd_in, data)
+    fluid = liquid_at(f64(0.0), liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
+    eval_liquid_forces(cid, model, data, data.body_pos[cid, 0], fluid)

@@ -3,7 +3,7 @@
 A step (semi-implicit Euler, dt = model.timestep):
 
     kinematics(q, qd)                   # poses, twists, inertias
-    f_ext = contacts(...)               # ground penalty + anchored friction
+    f_ext = liquid(t) + contacts(...)   # drag + buoyancy; ground penalty + anchored friction
     tau = clamp(controller(...)) + soft_limits(q, qd)
     qdd = ABA(q, qd, tau, f_ext)        # M qdd = tau - C + J^T f_ext
     qd += dt qdd ; q = integrate(q, qd, dt)   # exponential map for rotations
@@ -18,23 +18,31 @@ one); the others are unaffected since each thread owns one candidate.
 import warp as wp
 
 from .contact import eval_ground_contacts
+from .liquid import eval_liquid_forces, liquid_at
 from .joints import joint_integrate, joint_limit_forces, joint_pd_forces
-from .spatial import spvec, vec3
+from .spatial import spvec
+
+vec4 = wp.vec4d
 from .tree import eval_aba, eval_kinematics
-from .types import DataArrays, JointControlArrays, ModelArrays, StateArrays
+from .types import DataArrays, JointControlArrays, LiquidArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
 
 
 @wp.func
-def begin_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays) -> vec3:
-    """Kinematics and external forces of the current state; returns the reference point o."""
+def begin_step(cid: int, model: ModelArrays, liquid: LiquidArrays, state: StateArrays, data: DataArrays) -> vec4:
+    """Kinematics and external forces (liquid, ground) of the current state.
+
+    Returns the liquid (level, density, viscosity, C_d) at the current time.
+    """
     eval_kinematics(cid, model, state.q, state.qd, data)
     origin = data.body_pos[cid, 0]
     for i in range(model.body_parent.shape[0]):
         data.body_fext[cid, i] = spvec()
+    fluid = liquid_at(state.time[cid], liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
+    eval_liquid_forces(cid, model, data, origin, fluid)
     eval_ground_contacts(cid, model, state, data, origin)
-    return origin
+    return fluid
 
 
 @wp.func
@@ -75,6 +83,7 @@ def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArra
 @wp.kernel
 def simulate_joint_control(
     model: ModelArrays,
+    liquid: LiquidArrays,
     control: JointControlArrays,
     state: StateArrays,
     data: DataArrays,
@@ -89,7 +98,7 @@ def simulate_joint_control(
     for s in range(nsteps):
         if state.failed[cid] != 0:
             return
-        begin_step(cid, model, state, data)
+        begin_step(cid, model, liquid, state, data)
         for k in range(state.qd.shape[1]):
             data.tau[cid, k] = control.ctrl_tau[ft, k]
         for i in range(model.body_parent.shape[0]):

@@ -44,6 +44,25 @@ class ModelArrays:
     limit_damping: f64  # soft joint-limit damping [N m s/rad]
     gravity: vec3  # [m/s^2]
     timestep: f64  # [s]
+    # liquid model (kernels/liquid.py): surface elements sorted by body, shapes, box voxels
+    elem_pos: wp.array(dtype=vec3)  # element centroid, body frame [m] (ne,)
+    elem_normal: wp.array(dtype=vec3)  # outward unit normal, body frame (ne,)
+    elem_area: wp.array(dtype=f64)  # [m^2] (ne,)
+    elem_half_size: wp.array(dtype=f64)  # half the larger element edge [m] (ne,)
+    body_elem_start: wp.array(dtype=int)  # first element of each body (nb,)
+    body_elem_count: wp.array(dtype=int)  # number of elements of each body (nb,)
+    body_bound_radius: wp.array(dtype=f64)  # radius about the CoM enclosing the body's shapes [m] (nb,)
+    shape_body: wp.array(dtype=int)  # (ns,)
+    shape_type: wp.array(dtype=int)  # 0 sphere, 1 capsule, 2 box (ns,)
+    shape_a: wp.array(dtype=vec3)  # sphere centre / capsule p1 / box corner_min, body frame [m] (ns,)
+    shape_b: wp.array(dtype=vec3)  # capsule p2 / box corner_max, body frame [m] (ns,)
+    shape_radius: wp.array(dtype=f64)  # sphere / capsule radius [m] (ns,)
+    shape_volume: wp.array(dtype=f64)  # exact volume [m^3] (ns,)
+    shape_voxel_start: wp.array(dtype=int)  # first voxel of a box (ns,)
+    shape_voxel_count: wp.array(dtype=int)  # voxels of a box, 0 otherwise (ns,)
+    shape_voxel_volume: wp.array(dtype=f64)  # volume of one voxel [m^3] (ns,)
+    voxel_pos: wp.array(dtype=vec3)  # box voxel centres, body frame [m] (nvox,)
+    capsule_slices: int  # slabs along a capsule's cylinder for its buoyancy
 
 
 @wp.struct
@@ -78,6 +97,8 @@ class DataArrays:
     body_force: wp.array2d(dtype=spvec)  # RNEA body force (N, nb)
     body_composite: wp.array2d(dtype=spmat)  # CRBA composite inertia (N, nb)
     contact_normal_force: wp.array2d(dtype=f64)  # ground normal force per contact point [N] (N, ncp)
+    body_drag: wp.array2d(dtype=spvec)  # liquid drag on each body, spatial force about o (N, nb)
+    body_buoyancy: wp.array2d(dtype=spvec)  # buoyancy on each body, spatial force about o (N, nb)
     tau: wp.array2d(dtype=f64)  # applied generalized force (N, nv)
     qdd: wp.array2d(dtype=f64)  # generalized acceleration (N, nv)
 
@@ -94,3 +115,14 @@ class JointControlArrays:
     ctrl_q_target: wp.array2d(dtype=f64)  # PD target pose, qpos layout (1|N, nq)
     ctrl_kp: wp.array2d(dtype=f64)  # PD stiffness [N m/rad] (1|N, nv)
     ctrl_kd: wp.array2d(dtype=f64)  # PD damping [N m s/rad] (1|N, nv)
+
+
+@wp.struct
+class LiquidArrays:
+    """Liquid schedules: piecewise linear in time, one row per candidate or one shared row.
+
+    knot_value = (level [m], density [kg/m^3], viscosity ratio, drag coefficient).
+    """
+
+    knot_time: wp.array2d(dtype=f64)  # [s], increasing along a row (1|N, K)
+    knot_value: wp.array2d(dtype=wp.vec4d)  # (1|N, K)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from warpwalk.character import load_character_config
+from warpwalk.character import BodyConfig, CharacterConfig, ShapeConfig, load_character_config
 from warpwalk.model import build_model
 from warpwalk.poses import axis_angle_quat, standing_pose
 
@@ -24,6 +24,17 @@ def model():
 def variant(**changes):
     """The default Bip with some top-level config fields replaced (e.g. gravity)."""
     return build_model(dataclasses.replace(load_character_config(), **changes))
+
+
+def single_body(shape: ShapeConfig, mass: float, inertia, friction=0.8, gravity=(0.0, -9.81, 0.0), position=(0, 0, 0)):
+    """A one-body model (free joint) with one collision shape; contact, liquid and timestep of the Bip."""
+    base = load_character_config()
+    body = BodyConfig(name="body", mass=mass, principal_inertia=tuple(inertia), friction=friction, shapes=(shape,))
+    cfg = CharacterConfig(
+        name="single", gravity=tuple(gravity), timestep=base.timestep, root="body", root_position=tuple(position),
+        contact=base.contact, joint_limits=base.joint_limits, liquid=base.liquid, body=(body,),
+    )  # fmt: skip
+    return build_model(cfg)
 
 
 def random_states(model, n, rng, scale_qd=2.0, scale_tau=20.0):
@@ -76,4 +87,6 @@ def run_cli(*args, timeout=600):
     )
 
 
-__all__ = ["axis_angle_quat", "hold_gains", "random_states", "run_cli", "standing_pose", "variant"]
+__all__ = [
+    "ShapeConfig", "axis_angle_quat", "hold_gains", "random_states", "run_cli", "single_body", "standing_pose", "variant",
+]  # fmt: skip

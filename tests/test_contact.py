@@ -6,25 +6,18 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import hold_gains, standing_pose
-from warpwalk.character import BodyConfig, CharacterConfig, ShapeConfig, load_character_config
+from conftest import ShapeConfig, hold_gains, single_body, standing_pose
+from warpwalk.character import load_character_config
 from warpwalk.model import box_contact_points, build_model
 from warpwalk.poses import contact_points_world
 
 
 def box_on_slope(mu: float, slope_deg: float) -> ww.Model:
     """A 5 kg box (0.2 x 0.1 x 0.2 m) on the ground; the slope is made by tilting gravity about z."""
-    base = load_character_config()
     th = np.radians(slope_deg)
-    box = BodyConfig(
-        name="box", mass=5.0, principal_inertia=(0.02, 0.03, 0.02), friction=mu,
-        shapes=(ShapeConfig(type="box", corner_min=(-0.1, -0.05, -0.1), corner_max=(0.1, 0.05, 0.1)),),
-    )  # fmt: skip
-    cfg = CharacterConfig(
-        name="box", gravity=(9.81 * np.sin(th), -9.81 * np.cos(th), 0.0), timestep=base.timestep, root="box",
-        root_position=(0.0, 0.05, 0.0), contact=base.contact, joint_limits=base.joint_limits, body=(box,),
-    )  # fmt: skip
-    return build_model(cfg)
+    box = ShapeConfig(type="box", corner_min=(-0.1, -0.05, -0.1), corner_max=(0.1, 0.05, 0.1))
+    return single_body(box, 5.0, (0.02, 0.03, 0.02), friction=mu, gravity=(9.81 * np.sin(th), -9.81 * np.cos(th), 0.0),
+                       position=(0.0, 0.05, 0.0))  # fmt: skip
 
 
 def test_box_points_cover_edges():

@@ -159,6 +159,23 @@ class LimitConfig:
 
 
 @dataclass(frozen=True)
+class LiquidModelConfig:
+    """Resolution of the liquid model (SPEC section 5); defaults chosen by the convergence test."""
+
+    element_size: float  # m: surface elements for drag have edges no longer than this
+    capsule_slices: int  # slabs along a capsule's cylinder (each hemisphere: half as many) for buoyancy
+    voxel_size: float  # m: box voxels for buoyancy have edges no longer than this
+
+    def check(self, err):
+        if self.element_size <= 0:
+            err("element_size", f"must be > 0, got {self.element_size}")
+        if self.capsule_slices < 1:
+            err("capsule_slices", f"must be >= 1, got {self.capsule_slices}")
+        if self.voxel_size <= 0:
+            err("voxel_size", f"must be > 0, got {self.voxel_size}")
+
+
+@dataclass(frozen=True)
 class CharacterConfig:
     """A whole character: bodies, joints (a tree rooted at ``root``), contact and limit models."""
 
@@ -169,6 +186,7 @@ class CharacterConfig:
     root_position: Vec3  # m, root CoM at the rest pose
     contact: ContactConfig
     joint_limits: LimitConfig
+    liquid: LiquidModelConfig
     body: tuple[BodyConfig, ...]
     joint: tuple[JointConfig, ...] = ()
 

@@ -83,3 +83,17 @@ def body_frames(data, q) -> dict[str, np.ndarray]:
     omega = twist[..., 0:3]
     vel = twist[..., 3:6] + np.cross(omega, pos - origin)
     return {"pos": pos, "quat": xyzw[..., [3, 0, 1, 2]], "vel": vel, "omega": omega}
+
+
+def liquid_forces_about_com(model: Model, q, qd, liquid) -> tuple[np.ndarray, ...]:
+    """(drag_force, drag_torque, buoyancy_force, buoyancy_torque) per body, world frame, torques about
+    each body's CoM, for liquid arrays ``liquid`` evaluated at t = 0 (see warpwalk.liquid_wrench)."""
+    n, qw, qdw = _inputs(model, q, qd)
+    data = make_data(model, n)
+    launch(K.compute_liquid_wrench, n, [model.arrays, liquid, qw, qdw, data])
+    arm = data.body_pos.numpy() - qw.numpy()[:, None, 0:3]
+    out = []
+    for w in (data.body_drag.numpy(), data.body_buoyancy.numpy()):
+        f = w[..., 3:6]
+        out += [f, w[..., 0:3] - np.cross(arm, f)]
+    return tuple(out)

@@ -16,8 +16,9 @@ import numpy as np
 import warp as wp
 
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
-from .runtime import DEVICE
 from .kernels.types import ModelArrays
+from .runtime import DEVICE
+from .surface import box_voxels, shape_elements, shape_volume
 
 JOINT_TYPES = {"free": 0, "ball": 1, "hinge": 2, "universal": 3}
 JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}
@@ -68,7 +69,27 @@ class Model:
     contact_ct: float = 0.0  # tangential damping [N s/m]
     limit_stiffness: float = 0.0  # [N m/rad]
     limit_damping: float = 0.0  # [N m s/rad]
-    arrays: ModelArrays = field(default=None)  # the arrays above as one kernel struct
+    # liquid model (see kernels/types.py ModelArrays for shapes and units)
+    elem_body: wp.array = None  # body of each surface element, int32 (ne,)
+    elem_pos: wp.array = None
+    elem_normal: wp.array = None
+    elem_area: wp.array = None
+    elem_half_size: wp.array = None
+    body_elem_start: wp.array = None
+    body_elem_count: wp.array = None
+    body_bound_radius: wp.array = None
+    shape_body: wp.array = None
+    shape_type: wp.array = None
+    shape_a: wp.array = None
+    shape_b: wp.array = None
+    shape_radius: wp.array = None
+    shape_volume: wp.array = None
+    shape_voxel_start: wp.array = None
+    shape_voxel_count: wp.array = None
+    shape_voxel_volume: wp.array = None
+    voxel_pos: wp.array = None
+    capsule_slices: int = 0
+    arrays: ModelArrays = field(default=None)  # the kernel arrays above as one struct
 
     def __post_init__(self):
         a = ModelArrays()
@@ -121,6 +142,11 @@ def box_contact_points(lo, hi, spacing: float) -> list[tuple[float, float, float
             for k in range(1, n):
                 pts.append(tuple(p0 + (p1 - p0) * k / n))
     return pts
+
+
+def arr(x, dtype) -> wp.array:
+    """Warp array on the simulation device from a list or numpy array (int -> int32, else float64)."""
+    return wp.array(np.asarray(x, dtype=np.int32 if dtype is int else np.float64), dtype=dtype, device=DEVICE)
 
 
 def build_model(cfg: CharacterConfig) -> Model:
@@ -185,9 +211,8 @@ def build_model(cfg: CharacterConfig) -> Model:
         for c, r in prims:
             cb.append(i), cp.append(c), cr.append(r), cm.append(mu)
 
-    def arr(x, dtype):
-        return wp.array(np.asarray(x, dtype=np.int32 if dtype is int else np.float64), dtype=dtype, device=DEVICE)
 
+    liquid = _liquid_arrays(cfg, shapes, len(names))
     c = cfg.contact
     return Model(
         config=cfg,
@@ -226,7 +251,69 @@ def build_model(cfg: CharacterConfig) -> Model:
         contact_ct=c.tangential_damping,
         limit_stiffness=cfg.joint_limits.stiffness,
         limit_damping=cfg.joint_limits.damping,
+        capsule_slices=cfg.liquid.capsule_slices,
+        **{k: arr(v, t) for k, (v, t) in liquid.items()},
     )
+
+
+SHAPE_TYPES = {"sphere": 0, "capsule": 1, "box": 2}
+
+
+def _bound_radius(s: ShapeConfig) -> float:
+    if s.type == "sphere":
+        return float(np.linalg.norm(s.center)) + s.radius
+    if s.type == "capsule":
+        return max(np.linalg.norm(s.p1), np.linalg.norm(s.p2)) + s.radius
+    lo, hi = np.asarray(s.corner_min), np.asarray(s.corner_max)
+    return float(np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))))
+
+
+def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
+    """Surface elements (sorted by body), shape table and box voxels, as (values, dtype) pairs."""
+    lq = cfg.liquid
+    eb, ep, en, ea, eh = [], [], [], [], []
+    sa, sb, sr, st, sv, vs, vc, vv, vox = [], [], [], [], [], [], [], [], []
+    bound = np.zeros(nb)
+    zero = (0.0, 0.0, 0.0)
+    for i, s in shapes:
+        el = shape_elements(s, lq.element_size)
+        eb += [i] * len(el.area)
+        ep.append(el.pos), en.append(el.normal), ea.append(el.area), eh.append(el.half_size)
+        bound[i] = max(bound[i], _bound_radius(s))
+        st.append(SHAPE_TYPES[s.type])
+        sv.append(shape_volume(s))
+        vs.append(len(vox))
+        if s.type == "box":
+            centres, dv = box_voxels(s, lq.voxel_size)
+            vox += list(centres)
+            vc.append(len(centres)), vv.append(dv)
+            sa.append(s.corner_min), sb.append(s.corner_max), sr.append(0.0)
+        else:
+            vc.append(0), vv.append(0.0)
+            sa.append(s.center if s.type == "sphere" else s.p1)
+            sb.append(zero if s.type == "sphere" else s.p2)
+            sr.append(s.radius)
+    counts = np.bincount(eb, minlength=nb)
+    return {
+        "elem_body": (eb, int),
+        "elem_pos": (np.concatenate(ep), wp.vec3d),
+        "elem_normal": (np.concatenate(en), wp.vec3d),
+        "elem_area": (np.concatenate(ea), wp.float64),
+        "elem_half_size": (np.concatenate(eh), wp.float64),
+        "body_elem_start": (np.r_[0, np.cumsum(counts)[:-1]], int),
+        "body_elem_count": (counts, int),
+        "body_bound_radius": (bound, wp.float64),
+        "shape_body": ([i for i, _ in shapes], int),
+        "shape_type": (st, int),
+        "shape_a": (sa, wp.vec3d),
+        "shape_b": (sb, wp.vec3d),
+        "shape_radius": (sr, wp.float64),
+        "shape_volume": (sv, wp.float64),
+        "shape_voxel_start": (vs, int),
+        "shape_voxel_count": (vc, int),
+        "shape_voxel_volume": (vv, wp.float64),
+        "voxel_pos": (np.asarray(vox, float).reshape(-1, 3), wp.vec3d),
+    }
 
 
 def load_character(path: str | Path | None = None) -> Model:

@@ -13,6 +13,7 @@ import numpy as np
 from .errors import UserError
 from .kernels import step as K
 from .launch import launch
+from .liquid import NO_LIQUID, LiquidSchedule, liquid_arrays
 from .model import Model
 from .state import State, make_data, make_joint_control
 
@@ -44,6 +45,7 @@ def simulate(
     tau_fn: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
     control_every: int = 1,
     record_every: int = 0,
+    liquid: LiquidSchedule | list[LiquidSchedule] = NO_LIQUID,
     threads: int | None = None,
 ) -> SimResult:
     """Simulate N candidates for ``steps`` steps of model.timestep with ground contact.
@@ -53,7 +55,8 @@ def simulate(
     ``tau`` (N|1, nv), ``q_target`` (N|1, nq), ``kp``/``kd`` scalars or (N|1, nv).
     ``tau_fn(t, q, qd) -> (N, nv)``, if given, replaces ``tau`` and is called
     every ``control_every`` steps (Python in the loop: for tests and scripts).
-    ``record_every`` > 0 samples q, qd every that many steps.
+    ``record_every`` > 0 samples q, qd every that many steps. ``liquid``: one
+    schedule for all candidates or one per candidate (default: none).
     """
     if steps < 0 or control_every < 1 or record_every < 0:
         raise UserError("simulate: steps >= 0, control_every >= 1 and record_every >= 0 required")
@@ -63,6 +66,7 @@ def simulate(
     if tau_fn is not None:
         tau = np.zeros((n, model.nv))
     control = make_joint_control(model, n, tau, q_target, kp, kd)
+    fluid = liquid_arrays(liquid if isinstance(liquid, list) else [liquid])
     chunk = steps if tau_fn is None else control_every
     if record_every:
         chunk = min(chunk, record_every) if tau_fn is None else np.gcd(chunk, record_every)
@@ -76,7 +80,7 @@ def simulate(
             if t.shape not in ((n, model.nv), (model.nv,)):
                 raise UserError(f"tau_fn: expected shape ({n}, {model.nv}), got {t.shape}")
             control.ctrl_tau.assign(np.ascontiguousarray(np.broadcast_to(t, (n, model.nv))))
-        launch(K.simulate_joint_control, n, [model.arrays, control, state.arrays, data, k], threads=threads)
+        launch(K.simulate_joint_control, n, [model.arrays, fluid, control, state.arrays, data, k], threads=threads)
         done += k
         if record_every and done % record_every == 0:
             frames_t.append(done * model.timestep)

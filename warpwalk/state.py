@@ -96,6 +96,8 @@ def make_data(model: Model, n: int) -> DataArrays:
             body_force=_zeros((n, nb), sv),
             body_composite=_zeros((n, nb), sm),
             contact_normal_force=_zeros((n, ncp), wp.float64),
+            body_drag=_zeros((n, nb), sv),
+            body_buoyancy=_zeros((n, nb), sv),
             tau=_zeros((n, nv), wp.float64),
             qdd=_zeros((n, nv), wp.float64),
         ),

@@ -1,0 +1,269 @@
+"""Liquid forces (SPEC section 5): per-element drag and buoyancy of every shape.
+
+The liquid fills y < level with density rho [kg/m^3], viscosity ratio mu
+(viscosity / water's) and drag coefficient C_d; it is not disturbed by the
+character. Liquid parameters are piecewise-linear schedules in time, one
+per candidate or shared (index cid % rows).
+
+- Drag, per surface element below the level: v = v_o + w x r at the element
+  centroid, A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v|,
+  applied at the centroid. An element that the surface crosses contributes
+  the immersed fraction of its vertical extent (linear in the level), so the
+  force changes continuously with the level.
+- Buoyancy, per shape: F = rho g V_immersed upward at the centre of buoyancy.
+  Sphere: exact spherical cap. Capsule: the cylinder and the two hemispheres
+  cut into slabs along the axis; each slab's immersed volume is exact for a
+  cylinder slab at any tilt (closed-form integral of the circular-segment
+  area), its centroid is taken in the slab's mid-plane. Box: voxel centres
+  below the level, as in the seed paper. Fully dry or fully wet shapes take a
+  closed-form shortcut; with no liquid (level <= 0) nothing is computed.
+"""
+
+import warp as wp
+
+from .spatial import HALF, ONE, ZERO, f64, force_at_point, point_velocity, spvec, vec3
+from .types import DataArrays, ModelArrays
+
+wp.set_module_options({"enable_backward": False})
+
+SHAPE_SPHERE = wp.constant(0)
+SHAPE_CAPSULE = wp.constant(1)
+SHAPE_BOX = wp.constant(2)
+
+PI = wp.constant(f64(3.141592653589793))
+vec4 = wp.vec4d
+
+
+@wp.func
+def liquid_at(t: f64, knot_time: wp.array2d(dtype=f64), knot_value: wp.array2d(dtype=vec4), row: int) -> vec4:
+    """(level [m], density [kg/m^3], viscosity ratio, C_d) at time t [s]: piecewise linear
+    through the knots of ``row``, constant before the first and after the last."""
+    n = knot_time.shape[1]
+    if t <= knot_time[row, 0]:
+        return knot_value[row, 0]
+    for k in range(n - 1):
+        t1 = knot_time[row, k + 1]
+        if t < t1:
+            t0 = knot_time[row, k]
+            s = (t - t0) / (t1 - t0)
+            return knot_value[row, k] * (ONE - s) + knot_value[row, k + 1] * s
+    return knot_value[row, n - 1]
+
+
+@wp.func
+def element_drag_force(velocity: vec3, normal: vec3, area: f64, density: f64, viscosity: f64, cd: f64) -> vec3:
+    """Drag on one surface element [N]: F = -1/2 rho |v|^2 A max(0, n.v_hat) C_d mu v_hat (SPEC section 5)."""
+    speed = wp.length(velocity)
+    if speed <= ZERO:
+        return vec3(ZERO, ZERO, ZERO)
+    vhat = velocity / speed
+    an = area * wp.max(ZERO, wp.dot(normal, vhat))
+    return (-HALF * density * speed * speed * an * cd * viscosity) * vhat
+
+
+@wp.func
+def immersed_fraction(height: f64, half_extent: f64, level: f64) -> f64:
+    """Immersed fraction of a patch centred at ``height`` spanning +-half_extent vertically [m]."""
+    if half_extent <= f64(1.0e-12):
+        if height < level:
+            return ONE
+        return ZERO
+    return wp.clamp((level - height) / (f64(2.0) * half_extent) + HALF, ZERO, ONE)
+
+
+@wp.func
+def sphere_cap_volume(radius: f64, depth: f64) -> f64:
+    """Volume [m^3] of the cap of height ``depth`` in [0, 2r] of a sphere: pi d^2 (3r - d) / 3."""
+    return PI * depth * depth * (f64(3.0) * radius - depth) / f64(3.0)
+
+
+@wp.func
+def sphere_cap_centroid_drop(radius: f64, depth: f64) -> f64:
+    """Distance [m] of a cap's centroid below the sphere centre: 3 (2r - d)^2 / (4 (3r - d))."""
+    e = f64(2.0) * radius - depth
+    return f64(3.0) * e * e / (f64(4.0) * (f64(3.0) * radius - depth))
+
+
+@wp.func
+def segment_area_integral(rho: f64, delta: f64) -> f64:
+    """G(delta) = integral of the disk-segment area A(d) for d from -rho to delta.
+
+    A(d) = rho^2 acos(-d/rho) + d sqrt(rho^2 - d^2) is the area of the part of a
+    disk of radius rho at in-plane distance < d from the centre line, so
+    G = rho^2 (d acos(-d/rho) + sqrt(rho^2 - d^2)) - (rho^2 - d^2)^(3/2) / 3.
+    """
+    if delta <= -rho:
+        return ZERO
+    if delta >= rho:
+        return PI * rho * rho * delta
+    w = wp.sqrt(rho * rho - delta * delta)
+    return rho * rho * (delta * wp.acos(-delta / rho) + w) - w * w * w / f64(3.0)
+
+
+@wp.func
+def slab_immersion(center: vec3, axis: vec3, rho: f64, thickness: f64, level: f64) -> wp.vec2d:
+    """Immersed volume [m^3] of a cylinder slab (radius rho, length ``thickness`` along the unit
+    ``axis``, centred at ``center``) below ``level``, and the in-plane centroid offset [m] of the
+    immersed part of its mid-plane disk along the disk's upward direction.
+
+    With s = sqrt(1 - a_y^2) and heights along the slab y(t) = y_c + a_y t, the
+    immersed disk area is A(rho, (level - y(t)) / s); integrated over t it is
+    (s / |a_y|) (G(d_hi) - G(d_lo)), exact at any tilt.
+    """
+    ay = wp.abs(axis[1])
+    s = wp.sqrt(wp.max(ZERO, ONE - ay * ay))
+    dy = level - center[1]
+    vol = ZERO
+    if ay * thickness <= f64(1.0e-9) * (rho + thickness):
+        # axis horizontal: constant segment along the slab
+        d = wp.clamp(dy / wp.max(s, f64(1.0e-300)), -rho, rho)
+        vol = thickness * (rho * rho * wp.acos(-d / rho) + d * wp.sqrt(rho * rho - d * d))
+    elif s <= f64(1.0e-9):
+        # axis vertical: horizontal disks, the slab is wet up to the level
+        vol = PI * rho * rho * wp.clamp(dy + HALF * thickness, ZERO, thickness)
+    else:
+        d_hi = (dy + HALF * ay * thickness) / s
+        d_lo = (dy - HALF * ay * thickness) / s
+        vol = (s / ay) * (segment_area_integral(rho, d_hi) - segment_area_integral(rho, d_lo))
+    # centroid of the wet part of the mid-plane disk (segment d < delta): -(2/3)(rho^2-delta^2)^(3/2)/A
+    off = ZERO
+    if s > f64(1.0e-9):
+        d = wp.clamp(dy / s, -rho, rho)
+        area = rho * rho * wp.acos(-d / rho) + d * wp.sqrt(rho * rho - d * d)
+        if area > f64(1.0e-300):
+            w = wp.sqrt(rho * rho - d * d)
+            off = -f64(2.0) / f64(3.0) * w * w * w / area
+    return wp.vec2d(vol, off)
+
+
+@wp.func
+def capsule_buoyancy_moments(p1: vec3, p2: vec3, radius: f64, level: f64, slices: int) -> wp.vec4d:
+    """Immersed volume V [m^3] of a capsule (world segment p1-p2, radius) and V times its centre
+    of buoyancy [m^4], as (V, V c_x, V c_y, V c_z). The cylinder is ``slices`` slabs; each
+    hemisphere ``slices`` / 2 slabs (midpoint radius)."""
+    seg = p2 - p1
+    length = wp.length(seg)
+    axis = seg / length
+    up = vec3(ZERO, ONE, ZERO)
+    e = up - axis[1] * axis  # upward direction within a slab's disk (unnormalized)
+    el = wp.length(e)
+    if el > f64(1.0e-12):
+        e = e / el
+    moments = wp.vec4d(ZERO, ZERO, ZERO, ZERO)
+    ncap = wp.max(1, slices // 2)
+    total = slices + 2 * ncap
+    for k in range(total):
+        t = ZERO
+        thick = ZERO
+        rho = radius
+        if k < slices:
+            thick = length / f64(slices)
+            t = (f64(k) + HALF) * thick
+        else:
+            j = k - slices
+            cap = j // ncap  # 0: beyond p2, 1: before p1
+            jj = j - cap * ncap
+            thick = radius / f64(ncap)
+            x = (f64(jj) + HALF) * thick  # distance from the hemisphere's base
+            rho = wp.sqrt(radius * radius - x * x)
+            t = length + x
+            if cap == 1:
+                t = -x
+        c = p1 + t * axis
+        vo = slab_immersion(c, axis, rho, thick, level)
+        cc = c + vo[1] * e
+        moments = moments + wp.vec4d(vo[0], vo[0] * cc[0], vo[0] * cc[1], vo[0] * cc[2])
+    return moments
+
+
+@wp.func
+def shape_buoyancy_moments(
+    model: ModelArrays, cid: int, data: DataArrays, s: int, level: f64
+) -> wp.vec4d:
+    """(V, V c) of shape ``s`` of candidate ``cid`` below ``level`` (see capsule_buoyancy_moments)."""
+    b = model.shape_body[s]
+    rot = data.body_rot[cid, b]
+    pos = data.body_pos[cid, b]
+    r = model.shape_radius[s]
+    st = model.shape_type[s]
+    if st == SHAPE_SPHERE:
+        c = pos + wp.quat_rotate(rot, model.shape_a[s])
+        depth = wp.clamp(level - (c[1] - r), ZERO, f64(2.0) * r)
+        v = sphere_cap_volume(r, depth)
+        cy = c[1] - sphere_cap_centroid_drop(r, depth)
+        return wp.vec4d(v, v * c[0], v * cy, v * c[2])
+    if st == SHAPE_CAPSULE:
+        p1 = pos + wp.quat_rotate(rot, model.shape_a[s])
+        p2 = pos + wp.quat_rotate(rot, model.shape_b[s])
+        if wp.max(p1[1], p2[1]) + r <= level:
+            v = model.shape_volume[s]
+            c = HALF * (p1 + p2)
+            return wp.vec4d(v, v * c[0], v * c[1], v * c[2])
+        if wp.min(p1[1], p2[1]) - r >= level:
+            return wp.vec4d(ZERO, ZERO, ZERO, ZERO)
+        return capsule_buoyancy_moments(p1, p2, r, level, model.capsule_slices)
+    # box: voxel centres below the level
+    lo = model.shape_a[s]
+    hi = model.shape_b[s]
+    c = pos + wp.quat_rotate(rot, HALF * (lo + hi))
+    ext = HALF * (hi - lo)
+    rm = wp.quat_to_matrix(rot)
+    half_height = wp.abs(rm[1, 0]) * ext[0] + wp.abs(rm[1, 1]) * ext[1] + wp.abs(rm[1, 2]) * ext[2]
+    if c[1] + half_height <= level:
+        v = model.shape_volume[s]
+        return wp.vec4d(v, v * c[0], v * c[1], v * c[2])
+    if c[1] - half_height >= level:
+        return wp.vec4d(ZERO, ZERO, ZERO, ZERO)
+    moments = wp.vec4d(ZERO, ZERO, ZERO, ZERO)
+    dv = model.shape_voxel_volume[s]
+    start = model.shape_voxel_start[s]
+    for k in range(model.shape_voxel_count[s]):
+        p = pos + wp.quat_rotate(rot, model.voxel_pos[start + k])
+        if p[1] < level:
+            moments = moments + wp.vec4d(dv, dv * p[0], dv * p[1], dv * p[2])
+    return moments
+
+
+@wp.func
+def eval_liquid_forces(cid: int, model: ModelArrays, data: DataArrays, origin: vec3, liquid: vec4):
+    """Drag and buoyancy of candidate ``cid`` in ``liquid`` = (level, density, viscosity, C_d).
+
+    Writes data.body_drag and data.body_buoyancy (spatial forces about o) and
+    adds both to data.body_fext. Needs eval_kinematics first.
+    """
+    nb = model.body_parent.shape[0]
+    level = liquid[0]
+    for i in range(nb):
+        data.body_drag[cid, i] = spvec()
+        data.body_buoyancy[cid, i] = spvec()
+    if level <= ZERO:
+        return
+    density = liquid[1]
+    g = -model.gravity
+    for s in range(model.shape_body.shape[0]):
+        m = shape_buoyancy_moments(model, cid, data, s, level)
+        if m[0] > ZERO:
+            b = model.shape_body[s]
+            centre = vec3(m[1], m[2], m[3]) / m[0]
+            w = force_at_point(centre - origin, (density * m[0]) * g)
+            data.body_buoyancy[cid, b] = data.body_buoyancy[cid, b] + w
+    for i in range(nb):
+        pos = data.body_pos[cid, i]
+        if pos[1] - model.body_bound_radius[i] >= level:
+            continue
+        rot = data.body_rot[cid, i]
+        twist = data.body_twist[cid, i]
+        w = spvec()
+        start = model.body_elem_start[i]
+        for k in range(model.body_elem_count[i]):
+            e = start + k
+            p = pos + wp.quat_rotate(rot, model.elem_pos[e])
+            n = wp.quat_rotate(rot, model.elem_normal[e])
+            frac = immersed_fraction(p[1], model.elem_half_size[e] * wp.sqrt(wp.max(ZERO, ONE - n[1] * n[1])), level)
+            if frac > ZERO:
+                v = point_velocity(twist, p - origin)
+                f = frac * element_drag_force(v, n, model.elem_area[e], density, liquid[2], liquid[3])
+                w = w + force_at_point(p - origin, f)
+        data.body_drag[cid, i] = w
+    for i in range(nb):
+        data.body_fext[cid, i] = data.body_fext[cid, i] + data.body_drag[cid, i] + data.body_buoyancy[cid, i]
