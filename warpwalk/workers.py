@@ -1,0 +1,152 @@
+"""Evaluation backends for sweeps (SPEC section 7): in-process, local worker processes, Dask.
+
+An objective is named by a dotted string ``"module:function"`` and resolved
+with importlib inside whichever process evaluates it. Its signature is
+``evaluate(problem: dict, cells: list[dict], X: ndarray (B, P)) -> list[dict]``
+(one dict per row, with a float ``"fitness"`` and optional float metrics), and
+a row's result must not depend on the other rows of its batch. A batch is cut
+into contiguous row slices, one task per slice, and the results are
+reassembled in row order, so every backend returns the same values.
+
+Worker processes (pool or Dask) set ``WARPWALK_THREADS=1`` for themselves
+before each task (warpwalk reads it when it launches kernels): each uses one
+core. In-process evaluation
+leaves the environment alone. Nothing here imports Warp.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .errors import UserError
+
+DASK_MISSING = "--scheduler needs the 'dask' extra: pip install warpwalk[dask]"
+DASK_RETRIES = 2  # times a slice is resubmitted when its Dask worker is lost
+
+
+@functools.lru_cache(maxsize=None)
+def resolve_function(dotted: str):
+    """The callable named ``"module:function"`` (cached per process); UserError if it cannot be found."""
+    module_name, sep, attr = dotted.partition(":")
+    if not sep or not module_name or not attr:
+        raise UserError(f"{dotted!r}: expected 'module:function'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise UserError(f"{dotted!r}: cannot import {module_name}: {e}") from None
+    fn = getattr(module, attr, None)
+    if not callable(fn):
+        raise UserError(f"{dotted!r}: {module_name} has no function {attr}")
+    return fn
+
+
+def _normalize(result, dotted: str) -> dict:
+    """One row's result as ``{"fitness": float, metric: float, ...}``."""
+    if not isinstance(result, dict) or "fitness" not in result:
+        raise TypeError(f"{dotted} must return one dict with a 'fitness' key per row, got {result!r}")
+    return {str(k): float(v) for k, v in result.items()}
+
+
+def evaluate_slice(dotted: str, problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+    """Evaluate rows ``X`` (B, P) with the objective ``dotted``; results checked and converted to floats."""
+    results = resolve_function(dotted)(problem, cells, X)
+    if len(results) != len(X):
+        raise ValueError(f"{dotted} returned {len(results)} results for {len(X)} rows")
+    return [_normalize(r, dotted) for r in results]
+
+
+def _worker_evaluate(dotted: str, problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+    """evaluate_slice in a worker process, which uses one core (WARPWALK_THREADS=1)."""
+    os.environ["WARPWALK_THREADS"] = "1"
+    return evaluate_slice(dotted, problem, cells, X)
+
+
+def row_slices(n_rows: int, n_parts: int) -> list[slice]:
+    """At most ``n_parts`` contiguous, non-empty slices covering ``range(n_rows)``, sizes differing by <= 1."""
+    bounds = np.linspace(0, n_rows, min(n_parts, n_rows) + 1).round().astype(int)
+    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+class InProcessBackend:
+    """Evaluate the whole batch in this process (``workers=1``)."""
+
+    def evaluate(self, dotted: str, problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+        return evaluate_slice(dotted, problem, cells, X)
+
+    def close(self) -> None:
+        pass
+
+
+class _SlicedBackend:
+    """Cut the batch into ``self.parts`` slices, submit each with ``self._submit``, collect in row order."""
+
+    parts: int
+
+    def _submit(self, *args):
+        raise NotImplementedError
+
+    def evaluate(self, dotted: str, problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+        slices = row_slices(len(X), self.parts)
+        futures = [self._submit(_worker_evaluate, dotted, problem, cells[s], X[s]) for s in slices]
+        return [r for f in futures for r in f.result()]
+
+
+class ProcessPoolBackend(_SlicedBackend):
+    """``n`` persistent local worker processes, started with "spawn" (never fork: the parent holds Warp and threads)."""
+
+    def __init__(self, n: int):
+        self.parts = n
+        self._pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"))
+
+    def _submit(self, *args):
+        return self._pool.submit(*args)
+
+    def close(self) -> None:
+        self._pool.shutdown(cancel_futures=True)
+
+
+class DaskBackend(_SlicedBackend):
+    """Slices sent to a Dask distributed cluster (one per worker thread); a lost worker's slice is retried."""
+
+    def __init__(self, scheduler):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise UserError(DASK_MISSING) from None
+        self._own = not isinstance(scheduler, Client)
+        try:
+            self._client = Client(scheduler, timeout=30) if self._own else scheduler
+        except (OSError, TimeoutError, ValueError) as e:
+            raise UserError(f"--scheduler {scheduler}: cannot connect: {e}") from None
+
+    @property
+    def parts(self) -> int:
+        """Worker threads in the cluster now (it may grow or shrink between generations)."""
+        return max(1, sum(self._client.nthreads().values()))
+
+    def _submit(self, *args):
+        return self._client.submit(*args, pure=False, retries=DASK_RETRIES)
+
+    def close(self) -> None:
+        if self._own:
+            self._client.close()
+
+
+def open_backend(workers: int | None = None, scheduler=None):
+    """The backend for ``workers`` local processes (default os.cpu_count(); 1 = in-process) or a Dask
+    ``scheduler`` (address "tcp://host:port" or a ``distributed.Client``). Call ``close()`` when done."""
+    if scheduler is not None:
+        if workers is not None:
+            raise UserError("--workers and --scheduler are exclusive (Dask sizes the work by its workers)")
+        return DaskBackend(scheduler)
+    n = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise UserError(f"--workers must be an integer >= 1, got {workers!r}")
+    return InProcessBackend() if n == 1 else ProcessPoolBackend(n)
+
