@@ -7,7 +7,8 @@ External forces are whatever data.body_fext holds (zero from the API).
 
 import warp as wp
 
-from .liquid import eval_liquid_forces, liquid_at
+from .liquid import eval_liquid_forces
+from .schedule import schedule_at
 from .spatial import f64
 from .tree import eval_aba, eval_crba, eval_kinematics, eval_rnea
 from .types import DataArrays, LiquidArrays, ModelArrays
@@ -87,5 +88,5 @@ def compute_liquid_wrench(
     """Liquid drag and buoyancy per body (data.body_drag, body_buoyancy; spatial, about o) at t = 0."""
     cid = wp.tid() + cid_offset
     eval_kinematics(cid, model, q_in, qd_in, data)
-    fluid = liquid_at(f64(0.0), liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
+    fluid = schedule_at(f64(0.0), liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
     eval_liquid_forces(cid, model, data, data.body_pos[cid, 0], fluid)

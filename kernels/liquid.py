@@ -35,22 +35,6 @@ vec4 = wp.vec4d
 
 
 @wp.func
-def liquid_at(t: f64, knot_time: wp.array2d(dtype=f64), knot_value: wp.array2d(dtype=vec4), row: int) -> vec4:
-    """(level [m], density [kg/m^3], viscosity ratio, C_d) at time t [s]: piecewise linear
-    through the knots of ``row``, constant before the first and after the last."""
-    n = knot_time.shape[1]
-    if t <= knot_time[row, 0]:
-        return knot_value[row, 0]
-    for k in range(n - 1):
-        t1 = knot_time[row, k + 1]
-        if t < t1:
-            t0 = knot_time[row, k]
-            s = (t - t0) / (t1 - t0)
-            return knot_value[row, k] * (ONE - s) + knot_value[row, k + 1] * s
-    return knot_value[row, n - 1]
-
-
-@wp.func
 def element_drag_force(velocity: vec3, normal: vec3, area: f64, density: f64, viscosity: f64, cd: f64) -> vec3:
     """Drag on one surface element [N]: F = -1/2 rho |v|^2 A max(0, n.v_hat) C_d mu v_hat (SPEC section 5)."""
     speed = wp.length(velocity)

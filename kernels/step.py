@@ -18,7 +18,8 @@ one); the others are unaffected since each thread owns one candidate.
 import warp as wp
 
 from .contact import eval_ground_contacts
-from .liquid import eval_liquid_forces, liquid_at
+from .liquid import eval_liquid_forces
+from .schedule import schedule_at
 from .joints import joint_integrate, joint_limit_forces, joint_pd_forces
 from .spatial import spvec
 
@@ -39,7 +40,7 @@ def begin_step(cid: int, model: ModelArrays, liquid: LiquidArrays, state: StateA
     origin = data.body_pos[cid, 0]
     for i in range(model.body_parent.shape[0]):
         data.body_fext[cid, i] = spvec()
-    fluid = liquid_at(state.time[cid], liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
+    fluid = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
     eval_liquid_forces(cid, model, data, origin, fluid)
     eval_ground_contacts(cid, model, state, data, origin)
     return fluid

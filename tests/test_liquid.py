@@ -12,7 +12,8 @@ from conftest import ShapeConfig, single_body, standing_pose
 from warpwalk.character import LiquidModelConfig, load_character_config
 from warpwalk.errors import UserError
 from warpwalk.kernels.liquid import capsule_buoyancy_moments, sphere_cap_centroid_drop, sphere_cap_volume
-from warpwalk.liquid import LiquidSchedule, check_knots, load_liquid, parse_schedule
+from warpwalk.liquid import LiquidSchedule, load_liquid
+from warpwalk.schedule import check_knots, parse_schedule
 from warpwalk.model import build_model
 from warpwalk.surface import box_voxels, shape_area, shape_elements
 

@@ -32,6 +32,10 @@ def _convert(tp, value, where: str, key: str):
         if value is None:
             return None
         return _convert(inner[0], value, where, key)
+    if origin is dict:
+        if not isinstance(value, dict):
+            _fail(where, key, f"must be a table, got {type(value).__name__}")
+        return {k: _convert(args[1], v, where, f"{key}.{k}") for k, v in value.items()}
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             _fail(where, key, f"must be a table, got {type(value).__name__}")

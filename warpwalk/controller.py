@@ -1,0 +1,311 @@
+"""Walking controller description (configs/controller/*.toml) and its kernel arrays.
+
+The controller drives joints by *role* (SIMBICON): ``root`` (the pelvis
+orientation target of the stance-hip rule), ``pelvis_torso``, ``torso_head``,
+and ``STANCE_x`` / ``SWING_x`` for x in Shoulder, Elbow, Hip, Knee, Ankle,
+ToeJoint, which resolve to the left or right joint by the current stance.
+Trajectories are Catmull-Rom curves of the phase; the three swing-foot
+curves (height, manual sagittal and coronal offsets) are stored as extra
+curves in the same knot arrays, so a CMA-ES parameter vector writes into
+one place (``knot_value``, one row per candidate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from . import tomlconfig
+from .errors import UserError
+from .kernels.walk_types import NUM_ROLES, ControllerArrays
+from .model import Model, arr
+from .runtime import DEVICE
+
+Vec3 = tuple[float, float, float]
+KnotList = tuple[tuple[float, float], ...]
+
+SIDES = ("Shoulder", "Elbow", "Hip", "Knee", "Ankle", "ToeJoint")
+ROLE_NAMES = ["root", "pelvis_torso", "torso_head"] + [f"{s}_{x}" for x in SIDES for s in ("STANCE", "SWING")]
+FRAMES = {"parent": 0, "character": 1}
+REVERSE = {None: 0, "left": 1, "right": 2}
+MAX_KNOTS = 10  # knots per curve (the state combiner resamples to 10, SPEC 6.11)
+
+
+def _check_knots(err, key, knots, lo=None):
+    if not knots:
+        err(key, "needs at least one knot")
+    if len(knots) > MAX_KNOTS:
+        err(key, f"at most {MAX_KNOTS} knots, got {len(knots)}")
+    ph = [p for p, _ in knots]
+    if any(b <= a for a, b in zip(ph, ph[1:])):
+        err(key, f"knot phases must increase strictly, got {ph}")
+    if any(p < 0 or p > 1 for p in ph):
+        err(key, "knot phases must lie in [0, 1]")
+    if lo is not None and any(v < lo for _, v in knots):
+        err(key, f"values must be >= {lo}")
+
+
+@dataclass(frozen=True)
+class GainConfig:
+    kp: float  # N m/rad
+    kd: float  # N m s/rad
+    scale: Vec3 = (1.0, 1.0, 1.0)  # per child axis
+
+    def check(self, err):
+        if self.kp < 0 or self.kd < 0:
+            err("kp", "gains must be >= 0")
+
+
+@dataclass(frozen=True)
+class FeedbackConfig:
+    """SIMBICON linear balance feedback: angle += cd d.axis + cv v.axis (character frame)."""
+
+    axis: Vec3
+    cd: float
+    cv: float
+
+
+@dataclass(frozen=True)
+class ComponentConfig:
+    axis: Vec3
+    knots: KnotList
+    reverse_on_stance: str | None = None
+    feedback: FeedbackConfig | None = None
+
+    def check(self, err):
+        _check_knots(err, "knots", self.knots)
+        if self.reverse_on_stance not in REVERSE:
+            err("reverse_on_stance", f"must be 'left' or 'right', got {self.reverse_on_stance!r}")
+        if abs(np.linalg.norm(self.axis) - 1) > 1e-9:
+            err("axis", "must be a unit vector")
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    joint: str  # a role name
+    frame: str  # "parent" or "character"
+    component: tuple[ComponentConfig, ...]
+
+    def check(self, err):
+        if self.joint not in ROLE_NAMES:
+            err("joint", f"unknown joint role {self.joint!r} (expected one of: {', '.join(ROLE_NAMES)})")
+        if self.frame not in FRAMES:
+            err("frame", f"must be 'parent' or 'character', got {self.frame!r}")
+
+
+@dataclass(frozen=True)
+class SwingConfig:
+    height: KnotList  # swing ankle height above the ground [m]
+    sagittal: KnotList  # manual swing ankle offset ahead of the swing hip [m]
+    coronal: KnotList  # manual swing ankle offset outward of the swing hip [m]
+    manual: bool  # use the manual trajectory while ascending and stable
+
+    def check(self, err):
+        _check_knots(err, "height", self.height, lo=0.0)
+        _check_knots(err, "sagittal", self.sagittal)
+        _check_knots(err, "coronal", self.coronal)
+
+
+@dataclass(frozen=True)
+class IpmConfig:
+    sagittal_factor: float
+    coronal_factor: float
+    speed_shortening: float  # 1/s
+    step_limit: float  # x leg_length
+    leg_length: float  # m
+
+
+@dataclass(frozen=True)
+class VirtualForceConfig:
+    sagittal_gain: float  # 1/s
+    coronal_position_gain: float  # 1/s^2
+    coronal_velocity_gain: float  # 1/s
+    max_sagittal: float  # N
+    max_coronal: float  # N
+    max_ankle_torque: float  # N m
+
+
+@dataclass(frozen=True)
+class StanceHipConfig:
+    damping: float
+    max_velocity: float  # rad/s
+    ik_velocity_limit: float  # rad/s
+
+
+@dataclass(frozen=True)
+class FallConfig:
+    pelvis_height: float  # m
+    torso_tilt: float  # rad
+
+
+@dataclass(frozen=True)
+class LearningConfig:
+    enabled: bool
+    threshold: float
+    threshold_start: float
+    reset_after: int
+    delta_max: float  # m
+    delta_kp: float
+    delta_kd: float
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """A walking controller: timing, gains, trajectories, swing foot, IPM, virtual force, learning."""
+
+    name: str
+    step_time: float  # s
+    transition_phase: float
+    transition_force: float  # N
+    swing_plane_angle: float  # rad
+    warmup: float  # s
+    gains: dict[str, GainConfig]
+    trajectory: tuple[TrajectoryConfig, ...]
+    swing: SwingConfig
+    ipm: IpmConfig
+    virtual_force: VirtualForceConfig
+    stance_hip: StanceHipConfig
+    fall: FallConfig
+    learning: LearningConfig
+
+    def check(self, err):
+        if self.step_time <= 0:
+            err("step_time", f"must be > 0, got {self.step_time}")
+        if self.warmup < 0:
+            err("warmup", f"must be >= 0, got {self.warmup}")
+        roles = [t.joint for t in self.trajectory]
+        for r in roles:
+            if roles.count(r) > 1:
+                err("trajectory", f"two trajectories for {r!r}")
+
+
+def default_controller_path() -> Path:
+    return Path(str(resources.files("warpwalk.configs") / "controller" / "walk.toml"))
+
+
+def load_controller_config(path: str | Path | None = None) -> ControllerConfig:
+    """Load and validate a controller TOML (default: configs/controller/walk.toml)."""
+    return tomlconfig.load(ControllerConfig, path or default_controller_path())
+
+
+def _role_joints(role: str) -> tuple[str | None, str | None]:
+    """(joint name at left stance, at right stance); None for the root."""
+    if role == "root":
+        return None, None
+    if "_" in role and role.split("_")[0] in ("STANCE", "SWING"):
+        kind, part = role.split("_", 1)
+        part = {"ToeJoint": "ToeJoint"}.get(part, part)
+        left, right = f"l{part}", f"r{part}"
+        return (left, right) if kind == "STANCE" else (right, left)
+    return role, role
+
+
+@dataclass
+class Controller:
+    """A controller bound to a model: its kernel arrays and the names of its curves."""
+
+    config: ControllerConfig
+    arrays: ControllerArrays
+    curve_names: list[str]  # one per curve (trajectory components, then swing height/sagittal/coronal)
+    knot_phase: np.ndarray  # (nc, K)
+    knot_value: np.ndarray  # (nc, K) default values
+    knot_count: np.ndarray  # (nc,)
+
+    def with_knots(self, knot_value: np.ndarray) -> ControllerArrays:
+        """Kernel arrays with per-candidate knot values (N, nc, K) (phases stay the defaults)."""
+        a = _copy_struct(self.arrays)
+        n = knot_value.shape[0]
+        a.knot_phase = wp.array(np.broadcast_to(self.knot_phase, (n, *self.knot_phase.shape)).copy(), dtype=wp.float64, device=DEVICE)
+        a.knot_value = wp.array(np.ascontiguousarray(knot_value), dtype=wp.float64, device=DEVICE)
+        return a
+
+
+def _copy_struct(s: ControllerArrays) -> ControllerArrays:
+    c = ControllerArrays()
+    for name in ControllerArrays.vars:
+        setattr(c, name, getattr(s, name))
+    return c
+
+
+def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
+    """Resolve roles and joints against the model and build the kernel arrays."""
+    joint_body = {j: i for i, j in enumerate(model.joint_names)}
+
+    def body_of(joint, what):
+        if joint is None:
+            return 0
+        if joint not in joint_body:
+            raise UserError(f"controller {cfg.name!r}: {what} needs joint {joint!r}, which the character lacks")
+        return joint_body[joint]
+
+    role_body = np.zeros((NUM_ROLES, 2), dtype=np.int32)
+    for r, name in enumerate(ROLE_NAMES):
+        left, right = _role_joints(name)
+        role_body[r] = body_of(left, name), body_of(right, name)
+    nb = model.nb
+    kp, kd, scale = np.zeros(nb), np.zeros(nb), np.ones((nb, 3))
+    for joint, g in cfg.gains.items():
+        b = body_of(None if joint == "root" else joint, f"gains.{joint}")
+        kp[b], kd[b], scale[b] = g.kp, g.kd, g.scale
+    role_frame = np.zeros(NUM_ROLES, dtype=np.int32)
+    comps, names = [], []
+    for t in cfg.trajectory:
+        r = ROLE_NAMES.index(t.joint)
+        role_frame[r] = FRAMES[t.frame]
+        for k, c in enumerate(t.component):
+            fb = c.feedback or FeedbackConfig((0.0, 0.0, 0.0), 0.0, 0.0)
+            comps.append((r, c.axis, REVERSE[c.reverse_on_stance], fb, c.knots))
+            axis = "xyz"[int(np.argmax(np.abs(c.axis)))]
+            names.append(f"{t.joint}.{axis}")
+    zero_fb = FeedbackConfig((0.0, 0.0, 0.0), 0.0, 0.0)
+    for label, knots in (("height", cfg.swing.height), ("sagittal", cfg.swing.sagittal), ("coronal", cfg.swing.coronal)):
+        comps.append((-1, (1.0, 0.0, 0.0), 0, zero_fb, knots))
+        names.append(f"swing.{label}")
+    nc = len(comps)
+    phase = np.zeros((nc, MAX_KNOTS))
+    value = np.zeros((nc, MAX_KNOTS))
+    count = np.zeros(nc, dtype=np.int32)
+    for c, (_, _, _, _, knots) in enumerate(comps):
+        count[c] = len(knots)
+        phase[c, : len(knots)] = [p for p, _ in knots]
+        value[c, : len(knots)] = [v for _, v in knots]
+        phase[c, len(knots) :] = 1.0 + np.arange(1, MAX_KNOTS - len(knots) + 1)  # unused padding, increasing
+    a = ControllerArrays()
+    a.role_body = wp.array(role_body, dtype=wp.int32, device=DEVICE)
+    a.role_frame = arr(role_frame, int)
+    a.body_kp, a.body_kd, a.body_scale = arr(kp, wp.float64), arr(kd, wp.float64), arr(scale, wp.vec3d)
+    a.comp_role = arr([c[0] for c in comps], int)
+    a.comp_axis = arr([c[1] for c in comps], wp.vec3d)
+    a.comp_reverse = arr([c[2] for c in comps], int)
+    a.comp_fb_axis = arr([c[3].axis for c in comps], wp.vec3d)
+    a.comp_fb_cd = arr([c[3].cd for c in comps], wp.float64)
+    a.comp_fb_cv = arr([c[3].cv for c in comps], wp.float64)
+    a.comp_knots = arr(count, int)
+    a.knot_phase = wp.array(phase[None], dtype=wp.float64, device=DEVICE)
+    a.knot_value = wp.array(value[None], dtype=wp.float64, device=DEVICE)
+    a.swing_height_comp, a.swing_sagittal_comp, a.swing_coronal_comp = nc - 3, nc - 2, nc - 1
+    a.step_time = arr([cfg.step_time], wp.float64)
+    a.swing_plane_angle = arr([cfg.swing_plane_angle], wp.float64)
+    a.transition_phase, a.transition_force = cfg.transition_phase, cfg.transition_force
+    ip, vf, sh, lr = cfg.ipm, cfg.virtual_force, cfg.stance_hip, cfg.learning
+    a.ipm_sagittal_factor, a.ipm_coronal_factor = ip.sagittal_factor, ip.coronal_factor
+    a.ipm_speed_shortening, a.step_limit, a.leg_length = ip.speed_shortening, ip.step_limit, ip.leg_length
+    a.vf_sagittal_gain, a.vf_coronal_position_gain = vf.sagittal_gain, vf.coronal_position_gain
+    a.vf_coronal_velocity_gain, a.vf_max_sagittal, a.vf_max_coronal = vf.coronal_velocity_gain, vf.max_sagittal, vf.max_coronal
+    a.vf_ankle_max = vf.max_ankle_torque
+    a.stance_hip_damping, a.stance_hip_max_velocity, a.ik_velocity_limit = sh.damping, sh.max_velocity, sh.ik_velocity_limit
+    a.fall_height, a.fall_tilt_cos = cfg.fall.pelvis_height, float(np.cos(cfg.fall.torso_tilt))
+    a.delta_max, a.delta_kp, a.delta_kd = lr.delta_max, lr.delta_kp, lr.delta_kd
+    a.curve_threshold, a.curve_threshold_start, a.curve_reset_steps = lr.threshold, lr.threshold_start, lr.reset_after
+    a.learn, a.manual_swing = int(lr.enabled), int(cfg.swing.manual)
+    a.warmup = cfg.warmup
+    return Controller(config=cfg, arrays=a, curve_names=names, knot_phase=phase, knot_value=value, knot_count=count)
+
+
+def load_controller(model: Model, path: str | Path | None = None) -> Controller:
+    """Load a controller TOML and bind it to ``model``."""
+    return build_controller(model, load_controller_config(path))
