@@ -12,12 +12,13 @@ body's material point at the contact (so a rolling sphere does not stretch
 it): F_t = -k_t u - c_t v_t. While |F_t| <= mu F_n the point sticks; beyond,
 F_t is clamped onto the cone and the anchor follows (u is reset so the spring
 gives exactly the clamped force): Coulomb sliding. The anchor's travel is
-summed per point in ``contact_slide`` [m].
+summed per point in ``contact_slide`` [m], weighted by min(1, F_n / slide_load) so a
+point that only brushes the ground (a flapping toe) does not count as a sliding foot.
 """
 
 import warp as wp
 
-from .spatial import ZERO, f64, force_at_point, point_velocity, vec3
+from .spatial import ONE, ZERO, f64, force_at_point, point_velocity, vec3
 from .types import DataArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
@@ -50,7 +51,8 @@ def eval_ground_contacts(cid: int, model: ModelArrays, state: StateArrays, data:
             if mag > cone:
                 ft = ft * (cone / mag)
                 u_slid = -(ft + model.contact_ct * vt) / model.contact_kt
-                state.contact_slide[cid, j] = state.contact_slide[cid, j] + wp.length(u_slid - u)
+                weight = wp.min(ONE, fn / model.contact_slide_load)
+                state.contact_slide[cid, j] = state.contact_slide[cid, j] + weight * wp.length(u_slid - u)
                 u = u_slid
             data.body_fext[cid, b] = data.body_fext[cid, b] + force_at_point(p - origin, ft + fn * up)
         state.contact_disp[cid, j] = u

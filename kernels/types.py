@@ -40,6 +40,7 @@ class ModelArrays:
     contact_cn: f64  # normal damping [N s/m]
     contact_kt: f64  # tangential stiffness [N/m]
     contact_ct: f64  # tangential damping [N s/m]
+    contact_slide_load: f64  # normal force at which a sliding point counts fully in contact_slide [N]
     limit_stiffness: f64  # soft joint-limit stiffness [N m/rad]
     limit_damping: f64  # soft joint-limit damping [N m s/rad]
     gravity: vec3  # [m/s^2]

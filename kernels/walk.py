@@ -37,6 +37,21 @@ from .step import begin_step, finish_step
 from .types import DataArrays, LiquidArrays, ModelArrays, StateArrays
 from .walk_types import (
     CURVE_KNOTS,
+    P_DELTA_KD,
+    P_DELTA_KP,
+    P_HIP_DAMPING,
+    P_HIP_MAX_TWIST,
+    P_IPM_CORONAL,
+    P_IPM_SAGITTAL,
+    P_IPM_SHORTENING,
+    P_STEP_TIME,
+    P_SWING_PLANE,
+    P_VF_ANKLE_MAX,
+    P_VF_CORONAL_POS,
+    P_VF_CORONAL_VEL,
+    P_VF_MAX_CORONAL,
+    P_VF_MAX_SAGITTAL,
+    P_VF_SAGITTAL_GAIN,
     FRAME_CHARACTER,
     ROLE_BACK,
     ROLE_ROOT,
@@ -79,6 +94,12 @@ class Walker:
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
     side: f64  # +1 if the swing leg is the left one
     com_offset: f64  # desired coronal COM offset from the stance foot [m]
+
+
+@wp.func
+def param(ctrl: ControllerArrays, cid: int, k: int) -> f64:
+    """Per-candidate controller scalar k (columns P_* of ControllerArrays.params)."""
+    return ctrl.params[cid % ctrl.params.shape[0], k]
 
 
 @wp.func
@@ -139,9 +160,9 @@ def swing_ankle_target(
     g = wp.length(model.gravity)
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
-    sz = ctrl.ipm_sagittal_factor * ipm_step_offset(w.v[2], h, g) - w.command[0] / ctrl.ipm_speed_shortening
+    sz = param(ctrl, w.cid, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(ctrl, w.cid, P_IPM_SHORTENING)
     sz = wp.clamp(sz + cs.delta[w.cid], -lim, lim)
-    sx = ctrl.ipm_coronal_factor * ipm_step_offset(w.v[0] - w.command[1], h, g)
+    sx = param(ctrl, w.cid, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
     # step width (after Cartwheel's adjustCoronalStepLocation): while the coronal speed is near its
     # command, place the foot half the width outward of the COM and keep the COM there
     half_width = HALF * w.command[2] * w.side
@@ -302,7 +323,7 @@ def end_of_step_learning(ctrl: ControllerArrays, cs: ControllerStateArrays, metr
     cs.prev_coronal_mean[cid] = mean_cor
     # IPM offset: a PD on the step's mean speed error; slower than desired -> shorter steps
     err = vd - cs.step_speed_sum[cid] / cs.step_duration[cid]
-    dlt = cs.delta[cid] - ctrl.delta_kp * err - ctrl.delta_kd * (err - cs.prev_speed_error[cid])
+    dlt = cs.delta[cid] - param(ctrl, cid, P_DELTA_KP) * err - param(ctrl, cid, P_DELTA_KD) * (err - cs.prev_speed_error[cid])
     cs.delta[cid] = wp.clamp(dlt, -ctrl.delta_max, ctrl.delta_max)
     cs.prev_speed_error[cid] = err
 
@@ -352,15 +373,16 @@ def compute_swing_ik(
     hip = joint_anchor(model, data, cid, thigh)
     hip_vel = wp.spatial_bottom(data.body_twist[cid, 0]) + wp.cross(wp.spatial_top(data.body_twist[cid, 0]), hip - w.origin)
     foot_y = data.body_pos[cid, stance_foot][1]
-    # knee axis in the pelvis frame, turned about the vertical by the (mirrored) swing-plane angle
-    plane = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.side * ctrl.swing_plane_angle[w.cid % ctrl.swing_plane_angle.shape[0]])
-    normal = wp.quat_rotate(pelvis_rot * plane, model.body_axis0[shank])
+    # knee axis in the character (heading) frame, turned about the vertical by the (mirrored)
+    # swing-plane angle: the swing foot keeps pointing along the heading when the pelvis twists
+    plane = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.side * param(ctrl, w.cid, P_SWING_PLANE))
+    normal = wp.quat_rotate(w.char_rot * plane, model.body_axis0[shank])
     target, com_offset = swing_ankle_target(model, ctrl, cs, w, w.phase, w.com, hip, foot_y)
     cd.swing_target[cid] = target
     thigh_rot, knee = leg_ik(model, thigh, shank, foot, hip, target, normal)
     # desired rates: the same IK a short time ahead (COM and hip moving, phase advancing)
     dt = f64(0.001)
-    t_ahead = ctrl.step_time[w.cid % ctrl.step_time.shape[0]]
+    t_ahead = param(ctrl, w.cid, P_STEP_TIME)
     target2, off2 = swing_ankle_target(
         model, ctrl, cs, w, wp.min(w.phase + dt / t_ahead, ONE), w.com + w.com_vel * dt, hip + hip_vel * dt, foot_y
     )
@@ -437,10 +459,10 @@ def add_gravity_compensation(model: ModelArrays, ctrl: ControllerArrays, cd: Con
 def virtual_force(ctrl: ControllerArrays, w: Walker, total_mass: f64) -> vec3:
     """World virtual force on the COM for speed control [N] (SPEC 6.9): a PD on the COM velocity error
     toward the learned targets, desired acceleration times the mass, bounded per axis."""
-    az = (w.target_speed[0] - w.v[2]) * ctrl.vf_sagittal_gain
-    ax = (-w.d[0] + w.com_offset) * ctrl.vf_coronal_position_gain + (w.target_speed[1] - w.v[0]) * ctrl.vf_coronal_velocity_gain
-    fz = wp.clamp(az * total_mass, -ctrl.vf_max_sagittal, ctrl.vf_max_sagittal)
-    fx = wp.clamp(ax * total_mass, -ctrl.vf_max_coronal, ctrl.vf_max_coronal)
+    az = (w.target_speed[0] - w.v[2]) * param(ctrl, w.cid, P_VF_SAGITTAL_GAIN)
+    ax = (-w.d[0] + w.com_offset) * param(ctrl, w.cid, P_VF_CORONAL_POS) + (w.target_speed[1] - w.v[0]) * param(ctrl, w.cid, P_VF_CORONAL_VEL)
+    fz = wp.clamp(az * total_mass, -param(ctrl, w.cid, P_VF_MAX_SAGITTAL), param(ctrl, w.cid, P_VF_MAX_SAGITTAL))
+    fx = wp.clamp(ax * total_mass, -param(ctrl, w.cid, P_VF_MAX_CORONAL), param(ctrl, w.cid, P_VF_MAX_CORONAL))
     return wp.quat_rotate(w.char_rot, vec3(fx, ZERO, fz))
 
 
@@ -475,7 +497,7 @@ def add_virtual_force(model: ModelArrays, ctrl: ControllerArrays, cd: Controller
     ankle = -wp.cross(r4, force)
     frot = data.body_rot[cid, foot]
     a = wp.quat_rotate_inv(frot, ankle)
-    lim = ctrl.vf_ankle_max
+    lim = param(ctrl, w.cid, P_VF_ANKLE_MAX)
     a = vec3(wp.clamp(a[0], -lim, lim), wp.clamp(a[1], -lim, lim), wp.clamp(a[2], -lim, lim))
     cd.joint_torque[cid, foot] = cd.joint_torque[cid, foot] + wp.quat_rotate(frot, a)
     return -wp.cross(r2, force)
@@ -505,7 +527,13 @@ def apply_stance_hip_rule(
     speed = wp.length(w_rel)
     if speed > ctrl.stance_hip_max_velocity:
         w_rel = w_rel * (ctrl.stance_hip_max_velocity / speed)
-    cd.joint_torque[cid, stance_hip] = t + hip_vf + w_rel * (ctrl.stance_hip_damping * speed)
+    t = t + hip_vf + w_rel * (param(ctrl, w.cid, P_HIP_DAMPING) * speed)
+    # the leg below the hip has no twist DOF: the hip's twist torque goes straight into the
+    # foot's torsional friction, so bound it to what the foot can hold without pivoting
+    rot = data.body_rot[cid, stance_hip]
+    tl = wp.quat_rotate_inv(rot, t)
+    tl = vec3(tl[0], wp.clamp(tl[1], -param(ctrl, w.cid, P_HIP_MAX_TWIST), param(ctrl, w.cid, P_HIP_MAX_TWIST)), tl[2])
+    cd.joint_torque[cid, stance_hip] = wp.quat_rotate(rot, tl)
 
 
 @wp.func
@@ -550,7 +578,7 @@ def eval_walk_controller(
     if ctrl.manual_swing != 0 and cs.unstable[cid] == 0 and com_vel[1] > ZERO:
         goal = ONE
     dt = model.timestep
-    step_time = ctrl.step_time[cid % ctrl.step_time.shape[0]]
+    step_time = param(ctrl, cid, P_STEP_TIME)
     rate = dt / (f64(0.1) * step_time)
     cs.manual_weight[cid] = cs.manual_weight[cid] + wp.clamp(goal - cs.manual_weight[cid], -rate, rate)
     # speed targets from the learned velocity curves

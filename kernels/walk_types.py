@@ -43,6 +43,24 @@ FRAME_CHARACTER = wp.constant(1)
 
 CURVE_KNOTS = 10  # velocity-curve learning points over the phase (SPEC section 6.10)
 
+# Columns of ControllerArrays.params: scalar parameters that may differ per candidate
+P_STEP_TIME = wp.constant(0)  # step duration T [s]
+P_SWING_PLANE = wp.constant(1)  # swing-leg IK plane turned about the vertical [rad] (the free DOF)
+P_IPM_SAGITTAL = wp.constant(2)  # IPM step scale, sagittal
+P_IPM_CORONAL = wp.constant(3)  # IPM step scale, coronal
+P_IPM_SHORTENING = wp.constant(4)  # sagittal step shortened by V_d / this [1/s]
+P_VF_SAGITTAL_GAIN = wp.constant(5)  # desired COM acceleration per m/s of sagittal speed error [1/s]
+P_VF_CORONAL_POS = wp.constant(6)  # per m of coronal COM offset [1/s^2]
+P_VF_CORONAL_VEL = wp.constant(7)  # per m/s of coronal speed error [1/s]
+P_VF_MAX_SAGITTAL = wp.constant(8)  # |F_z| bound [N]
+P_VF_MAX_CORONAL = wp.constant(9)  # |F_x| bound [N]
+P_VF_ANKLE_MAX = wp.constant(10)  # bound of the virtual-force torque on the stance ankle [N m]
+P_HIP_MAX_TWIST = wp.constant(11)  # bound of the stance hip's twist torque [N m]
+P_HIP_DAMPING = wp.constant(12)  # stance-hip relative-rotation damping [N m s^2/rad^2]
+P_DELTA_KP = wp.constant(13)  # IPM offset PD gain on the step speed error [m per m/s]
+P_DELTA_KD = wp.constant(14)  # IPM offset PD gain on its change [m per m/s]
+NUM_PARAMS = 15
+
 
 @wp.struct
 class ControllerArrays:
@@ -65,29 +83,16 @@ class ControllerArrays:
     swing_height_comp: int  # curve: swing ankle height above the ground [m] over the phase
     swing_sagittal_comp: int  # curve: manual swing ankle offset ahead of the swing hip [m]
     swing_coronal_comp: int  # curve: manual swing ankle offset outward of the swing hip [m]
-    step_time: wp.array(dtype=f64)  # step duration T [s] (1|N,)
-    swing_plane_angle: wp.array(dtype=f64)  # rotation of the swing-leg plane about the vertical [rad] (1|N,)
+    params: wp.array2d(dtype=f64)  # per-candidate scalars, columns P_* above (1|N, NUM_PARAMS)
     transition_phase: f64  # earliest phase for a foot-contact stance swap
     transition_force: f64  # swing-foot vertical ground force that swaps stance [N]
-    ipm_sagittal_factor: f64  # IPM step scale, sagittal
-    ipm_coronal_factor: f64  # IPM step scale, coronal
-    ipm_speed_shortening: f64  # sagittal step shortened by V_d / this [1/s]
     step_limit: f64  # |IPM step| <= step_limit * leg_length
     leg_length: f64  # [m]
-    vf_sagittal_gain: f64  # desired COM acceleration per m/s of sagittal speed error [1/s]
-    vf_coronal_position_gain: f64  # per m of coronal COM offset [1/s^2]
-    vf_coronal_velocity_gain: f64  # per m/s of coronal speed error [1/s]
-    vf_max_sagittal: f64  # |F_z| bound [N]
-    vf_max_coronal: f64  # |F_x| bound [N]
-    vf_ankle_max: f64  # bound of the virtual-force torque on the stance ankle [N m]
-    stance_hip_damping: f64  # [N m s^2/rad^2] (Cartwheel stanceHipDamping)
     stance_hip_max_velocity: f64  # [rad/s]
     ik_velocity_limit: f64  # bound of IK desired joint rates [rad/s]
     fall_height: f64  # pelvis height below which the character has fallen [m]
     fall_tilt_cos: f64  # cos of the torso tilt from vertical beyond which it has fallen
     delta_max: f64  # |IPM offset| bound [m] (SPEC 0.09)
-    delta_kp: f64  # IPM offset PD gain on the per-step speed error [m per m/s]
-    delta_kd: f64  # IPM offset PD gain on its change [m per m/s]
     curve_threshold: f64  # velocity-curve instability threshold (mean relative variation)
     curve_threshold_start: f64  # threshold while the curves have not converged yet
     curve_reset_steps: int  # reset the curves after more than this many unstable steps in a row

@@ -136,9 +136,10 @@ class ContactConfig:
     tangential_stiffness: float  # N/m
     tangential_damping: float  # N s/m
     box_edge_spacing: float  # m: box edges get contact points no farther apart
+    slide_load: float  # N: a sliding point counts fully in the slide measure from this normal force
 
     def check(self, err):
-        for k in ("normal_stiffness", "tangential_stiffness", "box_edge_spacing"):
+        for k in ("normal_stiffness", "tangential_stiffness", "box_edge_spacing", "slide_load"):
             if getattr(self, k) <= 0:
                 err(k, f"must be > 0, got {getattr(self, k)}")
         for k in ("normal_damping", "tangential_damping"):

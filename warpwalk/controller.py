@@ -21,7 +21,7 @@ import warp as wp
 
 from . import tomlconfig
 from .errors import UserError
-from .kernels.walk_types import NUM_ROLES, ControllerArrays
+from .kernels.walk_types import NUM_PARAMS, NUM_ROLES, ControllerArrays
 from .model import Model, arr
 from .runtime import DEVICE
 
@@ -33,6 +33,27 @@ ROLE_NAMES = ["root", "pelvis_torso", "torso_head"] + [f"{s}_{x}" for x in SIDES
 FRAMES = {"parent": 0, "character": 1}
 REVERSE = {None: 0, "left": 1, "right": 2}
 MAX_KNOTS = 10  # knots per curve (the state combiner resamples to 10, SPEC 6.11)
+
+# per-candidate scalars, in the column order of kernels/walk_types.py P_*: (name, config getter)
+PARAMS = (
+    ("step_time", lambda c: c.step_time),
+    ("swing_plane_angle", lambda c: c.swing_plane_angle),
+    ("ipm.sagittal_factor", lambda c: c.ipm.sagittal_factor),
+    ("ipm.coronal_factor", lambda c: c.ipm.coronal_factor),
+    ("ipm.speed_shortening", lambda c: c.ipm.speed_shortening),
+    ("virtual_force.sagittal_gain", lambda c: c.virtual_force.sagittal_gain),
+    ("virtual_force.coronal_position_gain", lambda c: c.virtual_force.coronal_position_gain),
+    ("virtual_force.coronal_velocity_gain", lambda c: c.virtual_force.coronal_velocity_gain),
+    ("virtual_force.max_sagittal", lambda c: c.virtual_force.max_sagittal),
+    ("virtual_force.max_coronal", lambda c: c.virtual_force.max_coronal),
+    ("virtual_force.max_ankle_torque", lambda c: c.virtual_force.max_ankle_torque),
+    ("stance_hip.max_twist", lambda c: c.stance_hip.max_twist),
+    ("stance_hip.damping", lambda c: c.stance_hip.damping),
+    ("learning.delta_kp", lambda c: c.learning.delta_kp),
+    ("learning.delta_kd", lambda c: c.learning.delta_kd),
+)
+PARAM_NAMES = [n for n, _ in PARAMS]
+assert len(PARAMS) == NUM_PARAMS
 
 
 def _check_knots(err, key, knots, lo=None):
@@ -133,6 +154,7 @@ class VirtualForceConfig:
 class StanceHipConfig:
     damping: float
     max_velocity: float  # rad/s
+    max_twist: float  # N m
     ik_velocity_limit: float  # rad/s
 
 
@@ -214,13 +236,18 @@ class Controller:
     knot_phase: np.ndarray  # (nc, K)
     knot_value: np.ndarray  # (nc, K) default values
     knot_count: np.ndarray  # (nc,)
+    params: np.ndarray  # default per-candidate scalars (NUM_PARAMS,), names PARAM_NAMES
 
-    def with_knots(self, knot_value: np.ndarray) -> ControllerArrays:
-        """Kernel arrays with per-candidate knot values (N, nc, K) (phases stay the defaults)."""
+    def candidates(self, knot_value: np.ndarray | None = None, params: np.ndarray | None = None) -> ControllerArrays:
+        """Kernel arrays with per-candidate knot values (N, nc, K) and/or scalars (N, NUM_PARAMS);
+        knot phases stay the defaults."""
         a = _copy_struct(self.arrays)
-        n = knot_value.shape[0]
-        a.knot_phase = wp.array(np.broadcast_to(self.knot_phase, (n, *self.knot_phase.shape)).copy(), dtype=wp.float64, device=DEVICE)
-        a.knot_value = wp.array(np.ascontiguousarray(knot_value), dtype=wp.float64, device=DEVICE)
+        if knot_value is not None:
+            n = knot_value.shape[0]
+            a.knot_phase = wp.array(np.broadcast_to(self.knot_phase, (n, *self.knot_phase.shape)).copy(), dtype=wp.float64, device=DEVICE)
+            a.knot_value = wp.array(np.ascontiguousarray(knot_value), dtype=wp.float64, device=DEVICE)
+        if params is not None:
+            a.params = wp.array(np.ascontiguousarray(params, dtype=np.float64), dtype=wp.float64, device=DEVICE)
         return a
 
 
@@ -288,22 +315,20 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
     a.knot_phase = wp.array(phase[None], dtype=wp.float64, device=DEVICE)
     a.knot_value = wp.array(value[None], dtype=wp.float64, device=DEVICE)
     a.swing_height_comp, a.swing_sagittal_comp, a.swing_coronal_comp = nc - 3, nc - 2, nc - 1
-    a.step_time = arr([cfg.step_time], wp.float64)
-    a.swing_plane_angle = arr([cfg.swing_plane_angle], wp.float64)
+    params = np.array([get(cfg) for _, get in PARAMS], dtype=np.float64)
+    a.params = wp.array(params[None], dtype=wp.float64, device=DEVICE)
     a.transition_phase, a.transition_force = cfg.transition_phase, cfg.transition_force
-    ip, vf, sh, lr = cfg.ipm, cfg.virtual_force, cfg.stance_hip, cfg.learning
-    a.ipm_sagittal_factor, a.ipm_coronal_factor = ip.sagittal_factor, ip.coronal_factor
-    a.ipm_speed_shortening, a.step_limit, a.leg_length = ip.speed_shortening, ip.step_limit, ip.leg_length
-    a.vf_sagittal_gain, a.vf_coronal_position_gain = vf.sagittal_gain, vf.coronal_position_gain
-    a.vf_coronal_velocity_gain, a.vf_max_sagittal, a.vf_max_coronal = vf.coronal_velocity_gain, vf.max_sagittal, vf.max_coronal
-    a.vf_ankle_max = vf.max_ankle_torque
-    a.stance_hip_damping, a.stance_hip_max_velocity, a.ik_velocity_limit = sh.damping, sh.max_velocity, sh.ik_velocity_limit
+    ip, sh, lr = cfg.ipm, cfg.stance_hip, cfg.learning
+    a.step_limit, a.leg_length = ip.step_limit, ip.leg_length
+    a.stance_hip_max_velocity, a.ik_velocity_limit = sh.max_velocity, sh.ik_velocity_limit
     a.fall_height, a.fall_tilt_cos = cfg.fall.pelvis_height, float(np.cos(cfg.fall.torso_tilt))
-    a.delta_max, a.delta_kp, a.delta_kd = lr.delta_max, lr.delta_kp, lr.delta_kd
+    a.delta_max = lr.delta_max
     a.curve_threshold, a.curve_threshold_start, a.curve_reset_steps = lr.threshold, lr.threshold_start, lr.reset_after
     a.learn, a.manual_swing = int(lr.enabled), int(cfg.swing.manual)
     a.warmup = cfg.warmup
-    return Controller(config=cfg, arrays=a, curve_names=names, knot_phase=phase, knot_value=value, knot_count=count)
+    return Controller(
+        config=cfg, arrays=a, curve_names=names, knot_phase=phase, knot_value=value, knot_count=count, params=params
+    )
 
 
 def load_controller(model: Model, path: str | Path | None = None) -> Controller:

@@ -67,6 +67,7 @@ class Model:
     contact_cn: float = 0.0  # normal damping [N s/m]
     contact_kt: float = 0.0  # tangential stiffness [N/m]
     contact_ct: float = 0.0  # tangential damping [N s/m]
+    contact_slide_load: float = 0.0  # [N] (see kernels/contact.py)
     limit_stiffness: float = 0.0  # [N m/rad]
     limit_damping: float = 0.0  # [N m s/rad]
     # liquid model (see kernels/types.py ModelArrays for shapes and units)
@@ -249,6 +250,7 @@ def build_model(cfg: CharacterConfig) -> Model:
         contact_cn=c.normal_damping,
         contact_kt=c.tangential_stiffness,
         contact_ct=c.tangential_damping,
+        contact_slide_load=c.slide_load,
         limit_stiffness=cfg.joint_limits.stiffness,
         limit_damping=cfg.joint_limits.damping,
         capsule_slices=cfg.liquid.capsule_slices,

@@ -172,20 +172,22 @@ def run_walks(
     commands: CommandSchedule | list[CommandSchedule] = CommandSchedule(),
     liquid: LiquidSchedule | list[LiquidSchedule] = NO_LIQUID,
     knot_values: np.ndarray | None = None,
+    params: np.ndarray | None = None,
     fps: float | None = None,
     threads: int | None = None,
     on_chunk=None,
 ) -> WalkResult:
     """Walk N candidates for ``duration`` seconds from a standing pose.
 
-    N is the largest of len(commands), len(liquid) (lists) and knot_values
-    rows (N, nc, K); shorter lists repeat. ``fps`` records every candidate at
+    N is the largest of len(commands), len(liquid) (lists), knot_values rows
+    (N, nc, K) and params rows (N, NUM_PARAMS); shorter lists repeat. ``fps`` records every candidate at
     that frame rate (frame k at the physics step nearest k / fps).
     ``on_chunk(t)`` is called after each launch (progress display).
     """
     cmds, liqs = _as_list(commands, 0), _as_list(liquid, 0)
-    n = max(len(cmds), len(liqs), 1 if knot_values is None else knot_values.shape[0])
-    ctrl = controller.arrays if knot_values is None else controller.with_knots(knot_values)
+    rows = [1 if x is None else x.shape[0] for x in (knot_values, params)]
+    n = max(len(cmds), len(liqs), *rows)
+    ctrl = controller.candidates(knot_values, params)
     q0, qd0 = initial_state(model, controller, cmds, n)
     state = State(model, q0, qd0)
     data = make_data(model, n)
