@@ -3,7 +3,7 @@
 A step (semi-implicit Euler, dt = model.timestep):
 
     kinematics(q, qd)                   # poses, twists, inertias
-    f_ext = liquid(t) + contacts(...)   # drag + buoyancy; ground penalty + anchored friction
+    f_ext = liquid(t) + contacts(...) + balls(...)   # drag, buoyancy; ground; thrown balls
     tau = clamp(controller(...)) + soft_limits(q, qd)
     qdd = ABA(q, qd, tau, f_ext)        # M qdd = tau - C + J^T f_ext
     qd += dt qdd ; q = integrate(q, qd, dt)   # exponential map for rotations
@@ -17,6 +17,7 @@ one); the others are unaffected since each thread owns one candidate.
 
 import warp as wp
 
+from .balls import eval_balls
 from .contact import eval_ground_contacts
 from .liquid import eval_liquid_forces
 from .schedule import schedule_at
@@ -25,14 +26,16 @@ from .spatial import spvec
 
 vec4 = wp.vec4d
 from .tree import eval_aba, eval_kinematics
-from .types import DataArrays, JointControlArrays, LiquidArrays, ModelArrays, StateArrays
+from .types import BallArrays, DataArrays, JointControlArrays, LiquidArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
 
 
 @wp.func
-def begin_step(cid: int, model: ModelArrays, liquid: LiquidArrays, state: StateArrays, data: DataArrays) -> vec4:
-    """Kinematics and external forces (liquid, ground) of the current state.
+def begin_step(
+    cid: int, model: ModelArrays, liquid: LiquidArrays, balls: BallArrays, state: StateArrays, data: DataArrays
+) -> vec4:
+    """Kinematics and external forces (liquid, ground, thrown balls) of the current state; advances the balls.
 
     Returns the liquid (level, density, viscosity, C_d) at the current time.
     """
@@ -43,6 +46,7 @@ def begin_step(cid: int, model: ModelArrays, liquid: LiquidArrays, state: StateA
     fluid = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, cid % liquid.knot_time.shape[0])
     eval_liquid_forces(cid, model, data, origin, fluid)
     eval_ground_contacts(cid, model, state, data, origin)
+    eval_balls(cid, model, balls, state, data, origin)
     return fluid
 
 
@@ -85,6 +89,7 @@ def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArra
 def simulate_joint_control(
     model: ModelArrays,
     liquid: LiquidArrays,
+    balls: BallArrays,
     control: JointControlArrays,
     state: StateArrays,
     data: DataArrays,
@@ -99,7 +104,7 @@ def simulate_joint_control(
     for s in range(nsteps):
         if state.failed[cid] != 0:
             return
-        begin_step(cid, model, liquid, state, data)
+        begin_step(cid, model, liquid, balls, state, data)
         for k in range(state.qd.shape[1]):
             data.tau[cid, k] = control.ctrl_tau[ft, k]
         for i in range(model.body_parent.shape[0]):

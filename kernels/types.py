@@ -76,6 +76,10 @@ class StateArrays:
     contact_slide: wp.array2d(dtype=f64)  # accumulated anchor travel [m] (N, ncp)
     time: wp.array(dtype=f64)  # simulated time [s] (N,)
     failed: wp.array(dtype=int)  # 1 once the state went non-finite; then frozen (N,)
+    ball_pos: wp.array2d(dtype=vec3)  # thrown balls' centres [m] (N, nballs)
+    ball_vel: wp.array2d(dtype=vec3)  # [m/s] (N, nballs)
+    ball_rot: wp.array2d(dtype=quat)  # (N, nballs)
+    ball_omega: wp.array2d(dtype=vec3)  # angular velocity, world [rad/s] (N, nballs)
 
 
 @wp.struct
@@ -127,3 +131,15 @@ class LiquidArrays:
 
     knot_time: wp.array2d(dtype=f64)  # [s], increasing along a row (1|N, K)
     knot_value: wp.array2d(dtype=wp.vec4d)  # (1|N, K)
+
+
+@wp.struct
+class BallArrays:
+    """Thrown balls (kernels/balls.py); rows are per candidate or one shared row."""
+
+    ball_launch_time: wp.array2d(dtype=f64)  # [s] (1|N, nballs)
+    ball_launch_offset: wp.array2d(dtype=vec3)  # start position from the pelvis, character frame [m] (1|N, nballs)
+    ball_launch_velocity: wp.array2d(dtype=vec3)  # character frame [m/s] (1|N, nballs)
+    ball_radius: wp.array(dtype=f64)  # [m] (1|N,)
+    ball_mass: wp.array(dtype=f64)  # [kg] (1|N,)
+    ball_friction: wp.array(dtype=f64)  # Coulomb coefficient against the character and ground (1|N,)

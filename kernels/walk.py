@@ -34,7 +34,7 @@ from .joints import joint_dof_count
 from .schedule import schedule_at
 from .spatial import HALF, ONE, ZERO, f64, force_at_point, quat, quat_rotvec, spvec, vec3
 from .step import begin_step, finish_step
-from .types import DataArrays, LiquidArrays, ModelArrays, StateArrays
+from .types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from .walk_types import (
     CURVE_KNOTS,
     P_DELTA_KD,
@@ -690,6 +690,7 @@ def update_metrics(
 def simulate_walk(
     model: ModelArrays,
     liquid: LiquidArrays,
+    balls: BallArrays,
     ctrl: ControllerArrays,
     cmd: CommandArrays,
     cs: ControllerStateArrays,
@@ -705,7 +706,7 @@ def simulate_walk(
     for s in range(nsteps):
         if state.failed[cid] != 0 or cs.fallen[cid] != 0:
             return
-        begin_step(cid, model, liquid, state, data)
+        begin_step(cid, model, liquid, balls, state, data)
         eval_walk_controller(cid, model, ctrl, cmd, cs, cd, state, data, metrics)
         finish_step(cid, model, state, data)
         update_metrics(model, ctrl, cmd, cs, cd, state, data, metrics, cid)

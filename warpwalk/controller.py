@@ -250,6 +250,26 @@ class Controller:
             a.params = wp.array(np.ascontiguousarray(params, dtype=np.float64), dtype=wp.float64, device=DEVICE)
         return a
 
+    def decode(self, names: list[str], values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Knot values (B, nc, K) and scalars (B, NUM_PARAMS) with the named entries of ``values``
+        (B, P) replaced: a name is a scalar (PARAM_NAMES, e.g. ``ipm.sagittal_factor``) or a knot
+        ``curve[j]`` (curve_names, e.g. ``STANCE_Knee.x[1]``); the rest keep the defaults."""
+        values = np.atleast_2d(np.asarray(values, dtype=np.float64))
+        knots = np.repeat(self.knot_value[None], len(values), 0)
+        params = np.repeat(self.params[None], len(values), 0)
+        for i, name in enumerate(names):
+            if name in PARAM_NAMES:
+                params[:, PARAM_NAMES.index(name)] = values[:, i]
+                continue
+            curve, _, rest = name.partition("[")
+            if curve not in self.curve_names or not rest.endswith("]") or not rest[:-1].isdigit():
+                raise UserError(f"unknown controller parameter {name!r}")
+            c, j = self.curve_names.index(curve), int(rest[:-1])
+            if j >= self.knot_count[c]:
+                raise UserError(f"{name}: curve {curve!r} has {self.knot_count[c]} knots")
+            knots[:, c, j] = values[:, i]
+        return knots, params
+
 
 def _copy_struct(s: ControllerArrays) -> ControllerArrays:
     c = ControllerArrays()

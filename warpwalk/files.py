@@ -25,6 +25,9 @@ def atomic_path(path: str | Path, suffix: str | None = None):
         raise UserError(f"{target}: directory {parent} is not writable")
     fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{target.name}.", suffix=suffix or target.suffix)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600: give the file the usual permissions
     try:
         yield Path(tmp)
         with open(tmp, "rb+") as fh:

@@ -12,6 +12,7 @@ from typing import Callable
 import numpy as np
 from .errors import UserError
 from .kernels import step as K
+from .balls import NO_BALLS, ball_arrays
 from .launch import launch
 from .liquid import NO_LIQUID, LiquidSchedule, liquid_arrays
 from .model import Model
@@ -67,6 +68,7 @@ def simulate(
         tau = np.zeros((n, model.nv))
     control = make_joint_control(model, n, tau, q_target, kp, kd)
     fluid = liquid_arrays(liquid if isinstance(liquid, list) else [liquid])
+    balls = ball_arrays([NO_BALLS], [0.0])
     chunk = steps if tau_fn is None else control_every
     if record_every:
         chunk = min(chunk, record_every) if tau_fn is None else np.gcd(chunk, record_every)
@@ -80,7 +82,7 @@ def simulate(
             if t.shape not in ((n, model.nv), (model.nv,)):
                 raise UserError(f"tau_fn: expected shape ({n}, {model.nv}), got {t.shape}")
             control.ctrl_tau.assign(np.ascontiguousarray(np.broadcast_to(t, (n, model.nv))))
-        launch(K.simulate_joint_control, n, [model.arrays, fluid, control, state.arrays, data, k], threads=threads)
+        launch(K.simulate_joint_control, n, [model.arrays, fluid, balls, control, state.arrays, data, k], threads=threads)
         done += k
         if record_every and done % record_every == 0:
             frames_t.append(done * model.timestep)

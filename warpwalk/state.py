@@ -38,7 +38,7 @@ def _struct(cls, arrays: dict):
 class State:
     """Time-varying state of N candidates (Warp arrays; ``.q``/``.qd`` are (N, nq)/(N, nv) float64)."""
 
-    def __init__(self, model: Model, q0: np.ndarray, qd0: np.ndarray | None = None):
+    def __init__(self, model: Model, q0: np.ndarray, qd0: np.ndarray | None = None, nballs: int = 1):
         q0 = as_batch(q0, model.nq, "q0")
         n = q0.shape[0]
         qd0 = np.zeros((n, model.nv)) if qd0 is None else as_batch(qd0, model.nv, "qd0", rows=n)
@@ -53,6 +53,10 @@ class State:
                 contact_slide=_zeros((n, model.ncp), wp.float64),
                 time=_zeros(n, wp.float64),
                 failed=_zeros(n, wp.int32),
+                ball_pos=wp.array(np.full((n, nballs, 3), 1.0e6), dtype=wp.vec3d, device=DEVICE),  # parked far away
+                ball_vel=_zeros((n, nballs), wp.vec3d),
+                ball_rot=wp.array(np.tile([0.0, 0.0, 0.0, 1.0], (n, nballs, 1)), dtype=wp.quatd, device=DEVICE),
+                ball_omega=_zeros((n, nballs), wp.vec3d),
             ),
         )
 

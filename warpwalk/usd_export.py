@@ -31,6 +31,7 @@ and ``scene.render.fps_base = round(fps) / fps`` yourself.
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -59,6 +60,22 @@ LOOKS = {
 }
 
 
+def check_usd_path(path, shapes: str = "implicit") -> Path:
+    """``path`` if it can take a USD export (known extension, existing writable directory), else UserError."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in EXTENSIONS:
+        raise UserError(f"{path}: unknown USD file extension {ext!r} (expected one of: {', '.join(EXTENSIONS)})")
+    if shapes not in SHAPE_MODES:
+        raise UserError(f"shapes: unknown mode {shapes!r} (expected one of: {', '.join(SHAPE_MODES)})")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise UserError(f"{path}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UserError(f"{path}: directory {parent} is not writable")
+    return path
+
+
 def export_usd(model: Model, recording: Recording, path, *, shapes: str = "implicit") -> Path:
     """Write ``recording`` of ``model`` as a USD stage to ``path`` atomically; returns the path.
 
@@ -67,12 +84,8 @@ def export_usd(model: Model, recording: Recording, path, *, shapes: str = "impli
     (see the module docstring). Raises UserError for a bad extension, shapes
     mode, directory or recording; nothing is written then.
     """
-    path = Path(path)
+    path = check_usd_path(path, shapes)
     ext = path.suffix.lower()
-    if ext not in EXTENSIONS:
-        raise UserError(f"{path}: unknown USD file extension {ext!r} (expected one of: {', '.join(EXTENSIONS)})")
-    if shapes not in SHAPE_MODES:
-        raise UserError(f"shapes: unknown mode {shapes!r} (expected one of: {', '.join(SHAPE_MODES)})")
     if recording.fps <= 0 or recording.frames == 0 or recording.body_pos.shape[1] != model.nb:
         raise UserError(f"{path}: need fps > 0 and (frames > 0, {model.nb} bodies), got {recording.fps} fps and "
                         f"{recording.body_pos.shape[:2]}")

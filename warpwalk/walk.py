@@ -13,6 +13,7 @@ from typing import ClassVar
 import numpy as np
 import warp as wp
 
+from .balls import NO_BALLS, BallThrows, ball_arrays
 from .controller import Controller
 from .dynamics import forward_kinematics
 from .kernels import walk as K
@@ -157,11 +158,16 @@ class WalkResult:
 
     metrics: dict[str, np.ndarray]
     recordings: list[Recording] = field(default_factory=list)
-    series: dict[str, np.ndarray] = field(default_factory=dict)  # per-frame curves (F, N) for plots
+    series: dict[str, np.ndarray] = field(default_factory=dict)  # every SAMPLE s: "time" (T,), per candidate (T, N)
+    frames: dict[str, np.ndarray] = field(default_factory=dict)  # at fps: "time" (F,), "q" (F, N, nq),
+    # "qd" (F, N, nv), "target" (F, N, nb, 4): each joint's target (w, x, y, z) in its frame, "stance" (F, N)
 
 
-def _as_list(x, n):
+def _as_list(x) -> list:
     return x if isinstance(x, list) else [x]
+
+
+SAMPLE = 0.25  # s between samples of the per-candidate series (speed windows, plots)
 
 
 def run_walks(
@@ -171,60 +177,96 @@ def run_walks(
     duration: float,
     commands: CommandSchedule | list[CommandSchedule] = CommandSchedule(),
     liquid: LiquidSchedule | list[LiquidSchedule] = NO_LIQUID,
+    balls: BallThrows | list[BallThrows] = NO_BALLS,
     knot_values: np.ndarray | None = None,
     params: np.ndarray | None = None,
     fps: float | None = None,
+    window: float | None = None,
     threads: int | None = None,
     on_chunk=None,
 ) -> WalkResult:
     """Walk N candidates for ``duration`` seconds from a standing pose.
 
-    N is the largest of len(commands), len(liquid) (lists), knot_values rows
-    (N, nc, K) and params rows (N, NUM_PARAMS); shorter lists repeat. ``fps`` records every candidate at
-    that frame rate (frame k at the physics step nearest k / fps).
-    ``on_chunk(t)`` is called after each launch (progress display).
+    N is the largest of len(commands), len(liquid), len(balls) (lists),
+    knot_values rows (N, nc, K) and params rows (N, NUM_PARAMS); shorter lists
+    repeat. ``fps`` records every candidate at that frame rate (frame k at the
+    physics step nearest k / fps). ``window``: the mean speed and speed error
+    are measured over the last ``window`` seconds (default: after the
+    controller's warm-up). ``on_chunk(t)`` is called after each launch (progress).
     """
-    cmds, liqs = _as_list(commands, 0), _as_list(liquid, 0)
+    cmds, liqs, throws = _as_list(commands), _as_list(liquid), _as_list(balls)
     rows = [1 if x is None else x.shape[0] for x in (knot_values, params)]
-    n = max(len(cmds), len(liqs), *rows)
+    n = max(len(cmds), len(liqs), len(throws), *rows)
+    each = [(cmds[i % len(cmds)], liqs[i % len(liqs)], throws[i % len(throws)]) for i in range(n)]
     ctrl = controller.candidates(knot_values, params)
     q0, qd0 = initial_state(model, controller, cmds, n)
-    state = State(model, q0, qd0)
+    ball_rows = ball_arrays([t for _, _, t in each], [c.at(t.first)[0] for c, _, t in each])
+    state = State(model, q0, qd0, nballs=ball_rows.ball_launch_time.shape[1])
     data = make_data(model, n)
     cs = _controller_state(model, controller, state, cmds)
     cd = _controller_data(model, n)
     metrics = _metrics(n)
-    cmd_arrays = schedule_arrays(cmds, CommandArrays)
-    fluid = liquid_arrays(liqs)
+    args = [model.arrays, liquid_arrays(liqs), ball_rows, ctrl, schedule_arrays(cmds, CommandArrays), cs, cd,
+            state.arrays, data, metrics]  # fmt: skip
     dt = model.timestep
     total = int(round(duration / dt))
-    if fps:
-        marks = sorted({int(round(k / (fps * dt))) for k in range(int(duration * fps) + 1)} | {total})
-    else:
-        chunk = max(1, int(round(0.5 / dt)))
-        marks = list(range(0, total, chunk)) + [total]
-    marks = [m for m in marks if m <= total]
-    frames_q, frames_qd, frames_t = [], [], []
+    samples = set(range(0, total, max(1, int(round(SAMPLE / dt))))) | {total}
+    frames = {int(round(k / (fps * dt))) for k in range(int(duration * fps) + 1)} if fps else set()
+    series, recorded = [], []
     done = 0
-    for m in marks:
+    for m in sorted(x for x in samples | frames if x <= total):
         if m > done:
-            launch(K.simulate_walk, n, [model.arrays, fluid, ctrl, cmd_arrays, cs, cd, state.arrays, data, metrics, m - done],
-                   threads=threads)  # fmt: skip
+            launch(K.simulate_walk, n, [*args, m - done], threads=threads)
             done = m
             if on_chunk:
                 on_chunk(done * dt)
-        if fps:
-            frames_t.append(done * dt)
-            frames_q.append(state.q.copy())
-            frames_qd.append(state.qd.copy())
-    result = WalkResult(metrics=_metric_dict(metrics, cs, state, n, duration))
+        if m in samples:
+            series.append(_sample(metrics, cs, data, done * dt))
+        if m in frames:
+            recorded.append((done * dt, state.q.copy(), state.qd.copy(),
+                             np.concatenate([state.arrays.ball_pos.numpy(), state.arrays.ball_rot.numpy()], -1),
+                             cd.body_target.numpy()[..., [3, 0, 1, 2]].copy(), cs.stance.numpy().copy()))  # fmt: skip
+    result = WalkResult(metrics=_metric_dict(metrics, cs, state), series=_stack(series))
+    if window:
+        _window_speed(result, window)
     if fps:
-        result.recordings, result.series = _recordings(model, np.array(frames_t), np.array(frames_q), np.array(frames_qd),
-                                                       fps, cmds, liqs, n)  # fmt: skip
+        result.recordings = _recordings(model, recorded, fps, each)
+        result.frames = {k: np.array([r[i] for r in recorded]) for i, k in
+                         ((0, "time"), (1, "q"), (2, "qd"), (4, "target"), (5, "stance"))}  # fmt: skip
     return result
 
 
-def _metric_dict(metrics, cs, state, n, duration) -> dict[str, np.ndarray]:
+def _sample(metrics, cs, data, t) -> dict:
+    """Per-candidate quantities at time t for the series (cumulative distances, Delta, liquid forces)."""
+    drag = data.body_drag.numpy()[..., 3:6].sum(1)
+    buoy = data.body_buoyancy.numpy()[..., 3:6].sum(1)
+    return {
+        "time": t,
+        "distance": metrics.distance.numpy().copy(),
+        "desired_distance": metrics.desired_distance.numpy().copy(),
+        "window_time": metrics.window_time.numpy().copy(),
+        "delta": cs.delta.numpy().copy(),
+        "drag_force": np.linalg.norm(drag, axis=1),
+        "buoyancy": buoy[:, 1].copy(),
+    }
+
+
+def _stack(series: list[dict]) -> dict[str, np.ndarray]:
+    return {k: np.array([s[k] for s in series]) for k in series[0]} if series else {}
+
+
+def _window_speed(result: WalkResult, window: float) -> None:
+    """Replace mean/desired speed and speed error by their values over the last ``window`` seconds."""
+    s, m = result.series, result.metrics
+    t = s["time"]
+    k0 = int(np.searchsorted(t, t[-1] - window - 1e-9))
+    span = np.maximum(s["window_time"][-1] - s["window_time"][k0], 1e-12)
+    m["mean_speed"] = (s["distance"][-1] - s["distance"][k0]) / span
+    m["desired_speed"] = (s["desired_distance"][-1] - s["desired_distance"][k0]) / span
+    m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
+
+
+def _metric_dict(metrics, cs, state) -> dict[str, np.ndarray]:
     m = {k: getattr(metrics, k).numpy().copy() for k in MetricArrays.vars}
     win = np.maximum(m["window_time"], 1e-12)
     m["mean_speed"] = m["distance"] / win
@@ -237,17 +279,23 @@ def _metric_dict(metrics, cs, state, n, duration) -> dict[str, np.ndarray]:
     m["failed"] = state.failed
     m["fell"] = m["fell"].astype(bool)
     m["sim_seconds"] = state.time.copy()
+    m["curve_sagittal"] = cs.curve_sagittal.numpy().copy()
     return m
 
 
-def _recordings(model, times, q, qd, fps, cmds, liqs, n):
-    recs, speed = [], []
-    mass = model.body_mass.numpy()
-    for c in range(n):
-        fk = forward_kinematics(model, q[:, c], qd[:, c])
-        level = liqs[c % len(liqs)].at(times)[:, 0]
-        recs.append(Recording(fps=fps, time=times, body_pos=fk["pos"], body_quat=fk["quat"], liquid_level=level))
-        speed.append((fk["vel"] * mass[None, :, None]).sum(1) / mass.sum())
-    com_vel = np.stack(speed, 1)  # (F, N, 3), world
-    desired = np.stack([cmds[c % len(cmds)].at(times)[:, 0] for c in range(n)], 1)
-    return recs, {"time": times, "com_velocity": com_vel, "desired_speed": desired}
+def _recordings(model, recorded, fps, each) -> list[Recording]:
+    """One Recording per candidate from the frames (time, q, qd, balls) taken during the walk."""
+    times = np.array([r[0] for r in recorded])
+    q = np.array([r[1] for r in recorded])
+    balls = np.array([r[3] for r in recorded])
+    recs = []
+    for c, (cmd, liq, throw) in enumerate(each):
+        fk = forward_kinematics(model, q[:, c])
+        extra = {}
+        if throw.count:  # ball_rot is Warp's (x, y, z, w): reorder to (w, x, y, z)
+            k = throw.count
+            extra = dict(ball_pos=balls[:, c, :k, :3], ball_quat=balls[:, c, :k][..., [6, 3, 4, 5]],
+                         ball_radius=np.full(k, throw.radius))  # fmt: skip
+        recs.append(Recording(fps=fps, time=times, body_pos=fk["pos"], body_quat=fk["quat"],
+                              liquid_level=liq.at(times)[:, 0], **extra))  # fmt: skip
+    return recs

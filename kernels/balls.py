@@ -1,0 +1,114 @@
+"""Thrown balls (SPEC section 4): free rigid spheres that hit the character and the ground.
+
+A ball waits (inactive, not simulated) until its launch time, then appears
+at an offset from the pelvis (character frame) with a launch velocity
+(character frame). Contacts are penalty spring-dampers, F_n = max(0, k d - c v_n),
+with Coulomb friction on the sliding velocity (regularized below 1 cm/s):
+ball against every collision shape of the character (sphere, capsule, box;
+the opposite force goes to the body at the contact point) and against the
+ground. Balls are not in the liquid (no drag, no buoyancy) and integrate
+with the same semi-implicit Euler as the character.
+"""
+
+import warp as wp
+
+from .spatial import HALF, ONE, ZERO, f64, force_at_point, point_velocity, quat, quat_integrate, vec3
+from .types import BallArrays, DataArrays, ModelArrays, StateArrays
+
+wp.set_module_options({"enable_backward": False})
+
+SHAPE_SPHERE = wp.constant(0)
+SHAPE_CAPSULE = wp.constant(1)
+
+
+@wp.func
+def closest_on_shape(model: ModelArrays, s: int, p_local: vec3) -> vec3:
+    """Closest point of shape s's core (sphere centre, capsule segment, box) to p_local, body frame."""
+    st = model.shape_type[s]
+    a = model.shape_a[s]
+    if st == SHAPE_SPHERE:
+        return a
+    if st == SHAPE_CAPSULE:
+        b = model.shape_b[s]
+        ab = b - a
+        t = wp.clamp(wp.dot(p_local - a, ab) / wp.dot(ab, ab), ZERO, ONE)
+        return a + t * ab
+    lo = model.shape_a[s]
+    hi = model.shape_b[s]
+    return vec3(wp.clamp(p_local[0], lo[0], hi[0]), wp.clamp(p_local[1], lo[1], hi[1]), wp.clamp(p_local[2], lo[2], hi[2]))
+
+
+@wp.func
+def contact_force(depth: f64, normal: vec3, v_rel: vec3, kn: f64, cn: f64, mu: f64) -> vec3:
+    """Penalty normal force plus Coulomb friction on the sliding velocity v_rel (of the pushed body
+    relative to the other) [N], pushing along ``normal``."""
+    vn = wp.dot(v_rel, normal)
+    fn = wp.max(kn * depth - cn * vn, ZERO)
+    vt = v_rel - vn * normal
+    speed = wp.length(vt)
+    ft = vec3(ZERO, ZERO, ZERO)
+    if speed > ZERO:
+        ft = -(mu * fn * wp.min(ONE, speed / f64(0.01)) / speed) * vt
+    return fn * normal + ft
+
+
+@wp.func
+def eval_balls(cid: int, model: ModelArrays, balls: BallArrays, state: StateArrays, data: DataArrays, origin: vec3):
+    """Launch due balls, add ball-character forces to data.body_fext, and advance the balls by dt."""
+    nballs = state.ball_pos.shape[1]
+    row = cid % balls.ball_launch_time.shape[0]
+    t = state.time[cid]
+    dt = model.timestep
+    kn = model.contact_kn
+    cn = model.contact_cn
+    up = vec3(ZERO, ONE, ZERO)
+    heading = data.body_rot[cid, 0]
+    heading = wp.normalize(quat(ZERO, heading[1], ZERO, heading[3]))
+    for k in range(nballs):
+        launch = balls.ball_launch_time[row, k]
+        if t < launch:
+            continue
+        if t - dt < launch:
+            state.ball_pos[cid, k] = origin + wp.quat_rotate(heading, balls.ball_launch_offset[row, k])
+            state.ball_vel[cid, k] = wp.quat_rotate(heading, balls.ball_launch_velocity[row, k])
+            state.ball_omega[cid, k] = vec3(ZERO, ZERO, ZERO)
+            state.ball_rot[cid, k] = quat(ZERO, ZERO, ZERO, ONE)
+        p = state.ball_pos[cid, k]
+        v = state.ball_vel[cid, k]
+        w = state.ball_omega[cid, k]
+        r = balls.ball_radius[row]
+        m = balls.ball_mass[row]
+        force = m * model.gravity
+        torque = vec3(ZERO, ZERO, ZERO)
+        # ground
+        depth = r - p[1]
+        if depth > ZERO:
+            f = contact_force(depth, up, v + wp.cross(w, -r * up), kn, cn, balls.ball_friction[row])
+            force = force + f
+            torque = torque + wp.cross(-r * up, f)
+        # character shapes
+        for s in range(model.shape_body.shape[0]):
+            b = model.shape_body[s]
+            rot = data.body_rot[cid, b]
+            pos = data.body_pos[cid, b]
+            q = pos + wp.quat_rotate(rot, closest_on_shape(model, s, wp.quat_rotate_inv(rot, p - pos)))
+            gap = p - q
+            dist = wp.length(gap)
+            depth = r + model.shape_radius[s] - dist
+            if depth > ZERO and dist > f64(1.0e-9):
+                n = gap / dist  # from the shape to the ball
+                surface = q + model.shape_radius[s] * n
+                v_body = point_velocity(data.body_twist[cid, b], surface - origin)
+                v_ball = v + wp.cross(w, -r * n)
+                f = contact_force(depth, n, v_ball - v_body, kn, cn, balls.ball_friction[row])
+                force = force + f
+                torque = torque + wp.cross(-r * n, f)
+                data.body_fext[cid, b] = data.body_fext[cid, b] - force_at_point(surface - origin, f)
+        inertia = f64(0.4) * m * r * r
+        v = v + (dt / m) * force
+        w = w + (dt / inertia) * torque
+        state.ball_vel[cid, k] = v
+        state.ball_omega[cid, k] = w
+        state.ball_pos[cid, k] = p + dt * v
+        rb = state.ball_rot[cid, k]
+        state.ball_rot[cid, k] = quat_integrate(rb, wp.quat_rotate_inv(rb, w), dt)

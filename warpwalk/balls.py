@@ -1,0 +1,83 @@
+"""Thrown balls (``warpwalk walk --balls N``): when and how balls fly at the character.
+
+Ball k is launched at ``first + k * interval`` seconds, alternately from the
+character's left side and from the front, ``distance`` metres from the torso,
+aimed ballistically to hit the torso centre (0.45 m above the pelvis) after a
+flight at ``speed`` m/s, leading the target by the commanded walking speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .errors import UserError
+from .kernels.types import BallArrays
+from .runtime import DEVICE
+
+TORSO_ABOVE_PELVIS = 0.45  # m
+G = 9.81
+
+
+@dataclass(frozen=True)
+class BallThrows:
+    """A series of thrown balls: count, mass [kg], speed [m/s], radius [m], timing [s], distance [m]."""
+
+    count: int = 0
+    mass: float = 5.0
+    speed: float = 5.0
+    radius: float = 0.12  # a 5 kg medicine ball
+    first: float = 4.0
+    interval: float = 3.0
+    distance: float = 1.5
+    friction: float = 0.5
+
+    def __post_init__(self):
+        if self.count < 0:
+            raise UserError(f"--balls: must be >= 0, got {self.count}")
+        for name in ("mass", "speed", "radius", "interval", "distance"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise UserError(f"--ball-{name.replace('_', '-')}: must be > 0, got {v}")
+
+    def launches(self, walk_speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times (n,), offsets from the pelvis (n, 3), velocities (n, 3)), character frame."""
+        n = max(self.count, 1)
+        times = self.first + self.interval * np.arange(n)
+        if self.count == 0:
+            times[:] = np.inf  # a parked ball that never launches
+        flight = self.distance / self.speed
+        off, vel = np.zeros((n, 3)), np.zeros((n, 3))
+        lead = walk_speed * flight  # the torso moves forward during the flight
+        for k in range(n):
+            side = k % 2 == 0
+            start = np.array([self.distance, 0.0, lead]) if side else np.array([0.0, 0.0, self.distance + lead])
+            target = np.array([0.0, TORSO_ABOVE_PELVIS, lead])
+            off[k] = start + [0.0, TORSO_ABOVE_PELVIS, 0.0]
+            vel[k] = (target - off[k]) / flight + [0.0, 0.5 * G * flight, 0.0]
+        return times, off, vel
+
+
+def ball_arrays(throws: list[BallThrows], walk_speeds: list[float]) -> BallArrays:
+    """Kernel arrays: one row per candidate (throws and walk speeds repeat to the longer list)."""
+    n = max(len(throws), len(walk_speeds))
+    rows = [throws[i % len(throws)].launches(walk_speeds[i % len(walk_speeds)]) for i in range(n)]
+    k = max(len(r[0]) for r in rows)
+
+    def pad(x, fill):
+        return np.concatenate([x, np.full((k - len(x), *x.shape[1:]), fill)]) if len(x) < k else x
+
+    a = BallArrays()
+    a.ball_launch_time = wp.array(np.stack([pad(r[0], np.inf) for r in rows]), dtype=wp.float64, device=DEVICE)
+    a.ball_launch_offset = wp.array(np.stack([pad(r[1], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE)
+    a.ball_launch_velocity = wp.array(np.stack([pad(r[2], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE)
+    th = [throws[i % len(throws)] for i in range(n)]
+    a.ball_radius = wp.array([t.radius for t in th], dtype=wp.float64, device=DEVICE)
+    a.ball_mass = wp.array([t.mass for t in th], dtype=wp.float64, device=DEVICE)
+    a.ball_friction = wp.array([t.friction for t in th], dtype=wp.float64, device=DEVICE)
+    return a
+
+
+NO_BALLS = BallThrows()

@@ -1,0 +1,107 @@
+"""Robustness tuning of the default controller: a sweep objective (configs/sweeps/tune_default.toml).
+
+This is how the constants of configs/controller/walk.toml were chosen: CMA-ES
+over a subset of the controller's scalars and trajectory knots, each
+candidate walking a set of scenarios (desired speeds x liquid levels, from a
+standing start). Minimized, summed over scenarios:
+
+    100 * fell * (1 + time left / duration)   # falling, and falling early
+    + 10 * relative speed error              # mean speed over the window
+    + max(0, slip - 3 mm) / 1 mm             # largest stance-foot slide in a step
+    + unstable steps
+
+Run with ``warpwalk optimize --sweep configs/sweeps/tune_default.toml --out DIR``;
+copy the best values into the controller file.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .controller import PARAM_NAMES, load_controller
+from .liquid import LiquidSchedule
+from .model import load_character
+from .walk import CommandSchedule, run_walks
+
+# (parameter, lower, upper)
+TUNED_PARAMS = (
+    ("step_time", 0.45, 0.75),
+    ("ipm.sagittal_factor", 0.8, 1.6),
+    ("ipm.coronal_factor", 0.9, 1.8),
+    ("ipm.speed_shortening", 10.0, 80.0),
+    ("virtual_force.sagittal_gain", 5.0, 60.0),
+    ("virtual_force.coronal_position_gain", 5.0, 40.0),
+    ("virtual_force.coronal_velocity_gain", 2.0, 20.0),
+    ("virtual_force.max_sagittal", 30.0, 200.0),
+    ("virtual_force.max_coronal", 30.0, 200.0),
+    ("virtual_force.max_ankle_torque", 5.0, 60.0),
+    ("stance_hip.max_twist", 10.0, 80.0),
+    ("stance_hip.damping", 0.0, 60.0),
+    ("learning.delta_kp", 0.0, 0.2),
+    ("learning.delta_kd", 0.0, 0.1),
+)
+# (curve, lower, upper) for every knot value of the curve
+TUNED_CURVES = (
+    ("root.x", -0.2, 0.3),
+    ("pelvis_torso.x", -0.2, 0.4),
+    ("STANCE_Knee.x", -0.05, 0.5),
+    ("SWING_Ankle.x", -1.0, 1.6),
+    ("STANCE_Ankle.x", -0.5, 0.5),
+    ("swing.height", 0.055, 0.3),
+)
+
+_cache: dict = {}
+
+
+def _controller(problem: dict):
+    key = problem.get("controller")
+    if key not in _cache:
+        model = load_character()
+        _cache[key] = (model, load_controller(model, key))
+    return _cache[key]
+
+
+def _layout(ctrl):
+    """Names, defaults and bounds of the tuned vector."""
+    names, x0, lo, hi = [], [], [], []
+    for name, a, b in TUNED_PARAMS:
+        names.append(name), x0.append(ctrl.params[PARAM_NAMES.index(name)]), lo.append(a), hi.append(b)
+    for curve, a, b in TUNED_CURVES:
+        c = ctrl.curve_names.index(curve)
+        for j in range(ctrl.knot_count[c]):
+            names.append(f"{curve}[{j}]"), x0.append(ctrl.knot_value[c, j]), lo.append(a), hi.append(b)
+    return names, np.clip(np.array(x0), lo, hi), np.array(lo), np.array(hi)
+
+
+def space(problem: dict, cell: dict) -> dict:
+    """The tuned vector: controller scalars and trajectory knots, from the controller file's values."""
+    _, ctrl = _controller(problem)
+    names, x0, lo, hi = _layout(ctrl)
+    return {"names": names, "x0": x0, "lower": lo, "upper": hi, "sigma0": 0.1}
+
+
+def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+    """Robustness fitness (module docstring) of each row over problem["speeds"] x problem["levels"]."""
+    model, ctrl = _controller(problem)
+    speeds, levels = problem["speeds"], problem["levels"]
+    scenarios = [(v, h) for v in speeds for h in levels]
+    s = len(scenarios)
+    knots, params = ctrl.decode(_layout(ctrl)[0], X)
+    duration = float(problem["duration"])
+    res = run_walks(
+        model, ctrl, duration=duration,
+        commands=[CommandSchedule.make(speed=v) for v, _ in scenarios] * len(X),
+        liquid=[LiquidSchedule.make(level=h) for _, h in scenarios] * len(X),
+        knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0),
+    )  # fmt: skip
+    m = {k: v.reshape(len(X), s) for k, v in res.metrics.items() if np.ndim(v) == 1}
+    left = np.where(m["fell"], duration - m["fall_time"], 0.0) / duration
+    fell = 100.0 * m["fell"] * (1.0 + left)
+    speed = 10.0 * np.where(m["fell"], 1.0, np.minimum(m["speed_error"], 1.0))
+    slip = np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001
+    fitness = (fell + speed + np.minimum(slip, 100.0) + m["unstable_steps"]).sum(1)
+    return [
+        {"fitness": float(f), "falls": float(m["fell"][i].sum()), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
+         "max_speed_error": float(m["speed_error"][i].max())}  # fmt: skip
+        for i, f in enumerate(fitness)
+    ]
