@@ -124,11 +124,11 @@ def scale_torque(torque: vec3, rot_child: quat, scale: vec3) -> vec3:
 
 
 @wp.func
-def two_link_knee(hip: vec3, target: vec3, normal: vec3, r1: f64, r2: f64) -> vec3:
-    """Knee position of a two-link leg (thigh r1, shank r2 [m]) from the hip to an ankle target, the
-    leg in the plane whose normal is ``normal`` (knee axis), the knee on the side of d x n.
-
-    Unreachable targets are pulled in to 0.993 (r1 + r2) (or out to |r1 - r2|).
+def two_link_knee(hip: vec3, target: vec3, normal: vec3, r1: f64, r2: f64):
+    """Knee position and reachable ankle target of a two-link leg (thigh r1, shank r2 [m]) from the
+    hip toward an ankle target, the leg in the plane whose normal is ``normal`` (knee axis), the
+    knee on the side of d x n. Targets beyond 0.993 (r1 + r2) (or nearer than |r1 - r2|) are
+    moved along the hip-target line to that distance.
     """
     line = target - hip
     dist = wp.length(line)
@@ -137,7 +137,7 @@ def two_link_knee(hip: vec3, target: vec3, normal: vec3, r1: f64, r2: f64) -> ve
     a = (r1 * r1 - r2 * r2 + r * r) / (f64(2.0) * r)
     h = wp.sqrt(wp.max(r1 * r1 - a * a, ZERO))
     n = wp.normalize(normal - wp.dot(normal, d1) * d1)
-    return hip + a * d1 + h * wp.cross(d1, n)
+    return hip + a * d1 + h * wp.cross(d1, n), hip + r * d1
 
 
 @wp.func

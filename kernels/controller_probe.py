@@ -2,11 +2,38 @@
 
 import warp as wp
 
-from .spatial import f64, quat, vec3
-from .types import ModelArrays
-from .walk import leg_ik
+from .controller import catmull_rom
+from .spatial import f64, quat, spvec, vec3
+from .step import begin_step
+from .types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
+from .walk import (
+    Walker,
+    add_gravity_compensation,
+    add_virtual_force,
+    apply_stance_hip_rule,
+    compute_targets,
+    end_of_step_learning,
+    joint_torques_to_tau,
+    leg_ik,
+    make_walker,
+    set_stance,
+)
+from .walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
 
 wp.set_module_options({"enable_backward": False})
+
+STAGE_GRAVITY = wp.constant(0)
+STAGE_VIRTUAL_FORCE = wp.constant(1)
+STAGE_STANCE_HIP = wp.constant(2)
+
+
+@wp.kernel
+def probe_curve(
+    phases: wp.array3d(dtype=f64), values: wp.array3d(dtype=f64), n: int, query: wp.array(dtype=f64), out: wp.array(dtype=f64)
+):
+    """catmull_rom of curve 0 of row 0 at each query phase."""
+    i = wp.tid()
+    out[i] = catmull_rom(query[i], phases, values, 0, 0, n)
 
 
 @wp.kernel
@@ -26,3 +53,61 @@ def probe_leg_ik(
     r, a = leg_ik(model, thigh, shank, foot, hip[i], target[i], normal[i])
     rot_out[i] = r
     angle_out[i] = a
+
+
+@wp.kernel
+def probe_stage(
+    model: ModelArrays,
+    liquid: LiquidArrays,
+    balls: BallArrays,
+    ctrl: ControllerArrays,
+    cmd: CommandArrays,
+    cs: ControllerStateArrays,
+    cd: ControllerDataArrays,
+    state: StateArrays,
+    data: DataArrays,
+    stage: int,
+    stance: int,
+    force: vec3,
+    hip_out: wp.array(dtype=vec3),
+    cid_offset: int,
+):
+    """One controller stage on the current state with the given stance, joint torques -> data.tau.
+
+    STAGE_GRAVITY: gravity compensation alone; STAGE_VIRTUAL_FORCE: ``force`` mapped by the
+    virtual-force Jacobian (its stance-hip part in hip_out); STAGE_STANCE_HIP: the stance-hip
+    rule on the joint torques already in cd.joint_torque, toward the trajectories' pelvis target
+    (hip_out: the pelvis PD torque).
+    """
+    cid = wp.tid() + cid_offset
+    fluid = begin_step(cid, model, liquid, balls, state, data)
+    w = set_stance(ctrl, cs, data, make_walker(cid, model, ctrl, cmd, cs, state, data, fluid[0]), stance)
+    if stage != STAGE_STANCE_HIP:
+        for i in range(model.body_parent.shape[0]):
+            cd.joint_torque[cid, i] = vec3(f64(0.0), f64(0.0), f64(0.0))
+    if stage == STAGE_GRAVITY:
+        add_gravity_compensation(model, ctrl, cd, data, w)
+    if stage == STAGE_VIRTUAL_FORCE:
+        hip_out[cid] = add_virtual_force(model, ctrl, cd, data, w, force)
+    if stage == STAGE_STANCE_HIP:
+        compute_targets(model, ctrl, cs, cd, w)
+        hip_out[cid] = apply_stance_hip_rule(model, ctrl, cd, data, w, vec3(f64(0.0), f64(0.0), f64(0.0)))
+    joint_torques_to_tau(model, cd, data, cid)
+
+
+@wp.kernel
+def probe_learning(
+    ctrl: ControllerArrays,
+    cmd: CommandArrays,
+    cs: ControllerStateArrays,
+    metrics: MetricArrays,
+    time: f64,
+    cid_offset: int,
+):
+    """end_of_step_learning on the observations already in cs (commands at ``time``)."""
+    cid = wp.tid() + cid_offset
+    w = Walker()
+    w.cid = cid
+    w.stance = cs.stance[cid]
+    w.command = cmd.knot_value[cid % cmd.knot_value.shape[0], 0]
+    end_of_step_learning(ctrl, cs, metrics, w, time)

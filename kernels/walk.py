@@ -20,6 +20,7 @@ import warp as wp
 
 from .controller import (
     catmull_rom,
+    combiner_weights,
     frame_rotation,
     heading_of,
     ipm_step_offset,
@@ -92,6 +93,7 @@ class Walker:
     char_rot: quat  # character frame (pelvis heading)
     command: wp.vec4d  # (V_sagittal, V_coronal, step width, heading)
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
+    level: f64  # liquid level now [m]
     side: f64  # +1 if the swing leg is the left one
     com_offset: f64  # desired coronal COM offset from the stance foot [m]
 
@@ -137,9 +139,38 @@ def center_of_mass(model: ModelArrays, data: DataArrays, cid: int, origin: vec3)
 
 
 @wp.func
-def curve(ctrl: ControllerArrays, row: int, c: int, phase: f64) -> f64:
-    """Value of controller curve ``c`` at ``phase``."""
-    return catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, row, c, ctrl.comp_knots[c])
+def bracket(values: wp.array(dtype=f64), x: f64):
+    """Indices of the two grid values around x and their state-combiner weights (nearest outside)."""
+    n = values.shape[0]
+    i = int(0)
+    while i + 2 < n and values[i + 1] < x:
+        i = i + 1
+    j = wp.min(i + 1, n - 1)
+    if i == j:
+        return i, j, ONE, ZERO
+    wt = combiner_weights(x, values[i], values[j])
+    return i, j, wt[0], wt[1]
+
+
+@wp.func
+def curve(ctrl: ControllerArrays, w: Walker, c: int, phase: f64) -> f64:
+    """Value of controller curve ``c`` at ``phase``: the candidate's curve, or with variants the
+    state combiner's blend of the sets around the desired speed and the liquid level, with
+    second-order weights per dimension (SPEC 6.11). Blending the curves' values at the phase
+    is the limit of the seed's blend of k resampled keys as k grows."""
+    if ctrl.variant_count == 0:
+        return catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, w.row, c, ctrl.comp_knots[c])
+    s1, s2, ws1, ws2 = bracket(ctrl.variant_speeds, w.command[0])
+    l1, l2, wl1, wl2 = bracket(ctrl.variant_levels, w.level)
+    nl = ctrl.variant_levels.shape[0]
+    n = ctrl.comp_knots[c]
+    v = ws1 * (wl1 * catmull_rom(phase, ctrl.variant_phase, ctrl.variant_value, s1 * nl + l1, c, n)
+               + wl2 * catmull_rom(phase, ctrl.variant_phase, ctrl.variant_value, s1 * nl + l2, c, n))  # fmt: skip
+    v = v + ws2 * (wl1 * catmull_rom(phase, ctrl.variant_phase, ctrl.variant_value, s2 * nl + l1, c, n)
+                   + wl2 * catmull_rom(phase, ctrl.variant_phase, ctrl.variant_value, s2 * nl + l2, c, n))  # fmt: skip
+    if c == ctrl.back_comp and phase >= ctrl.variant_phase[0, c, n - 1]:
+        v = ctrl.back_level_slope * w.level + ctrl.back_level_intercept  # the seed's level rule for the last key
+    return v
 
 
 @wp.func
@@ -170,14 +201,14 @@ def swing_ankle_target(
     sx = wp.clamp(calm * half_width + (ONE - calm) * (sx + half_width), -lim, lim)
     ipm = com + wp.quat_rotate(w.char_rot, vec3(sx, ZERO, sz))
     off = vec3(
-        w.side * curve(ctrl, w.row, ctrl.swing_coronal_comp, phase), ZERO, curve(ctrl, w.row, ctrl.swing_sagittal_comp, phase)
+        w.side * curve(ctrl, w, ctrl.swing_coronal_comp, phase), ZERO, curve(ctrl, w, ctrl.swing_sagittal_comp, phase)
     )
     manual = hip + wp.quat_rotate(w.char_rot, off)
     mw = cs.manual_weight[w.cid]
     # the start position moves with the COM: its offset from the COM at the start of the step
     start = com + wp.quat_rotate(w.char_rot, cs.swing_start[w.cid])
     p = swing_blend(phase, start, mw * manual + (ONE - mw) * ipm)
-    return vec3(p[0], curve(ctrl, w.row, ctrl.swing_height_comp, phase), p[2]), calm * half_width
+    return vec3(p[0], curve(ctrl, w, ctrl.swing_height_comp, phase), p[2]), calm * half_width
 
 
 @wp.func
@@ -186,12 +217,12 @@ def leg_ik(model: ModelArrays, thigh: int, shank: int, foot: int, hip: vec3, tar
     with the knee axis along ``normal`` (projected orthogonal to the hip-ankle line)."""
     u_thigh = model.body_anchor_parent[shank] - model.body_anchor_child[thigh]
     u_shank = model.body_anchor_parent[foot] - model.body_anchor_child[shank]
-    knee = two_link_knee(hip, target, normal, wp.length(u_thigh), wp.length(u_shank))
+    knee, reached = two_link_knee(hip, target, normal, wp.length(u_thigh), wp.length(u_shank))
     line = wp.normalize(target - hip)
     n = wp.normalize(normal - wp.dot(normal, line) * line)
     axis = model.body_axis0[shank]
     rot = frame_rotation(knee - hip, n, u_thigh, axis)
-    angle = signed_angle(knee - hip, target - knee, n) - signed_angle(u_thigh, u_shank, axis)
+    angle = signed_angle(knee - hip, reached - knee, n) - signed_angle(u_thigh, u_shank, axis)
     return rot, angle
 
 
@@ -338,7 +369,7 @@ def compute_targets(model: ModelArrays, ctrl: ControllerArrays, cs: ControllerSt
     for c in range(ctrl.comp_role.shape[0]):
         r = ctrl.comp_role[c]
         if r >= 0:
-            angle = curve(ctrl, w.row, c, w.phase)
+            angle = curve(ctrl, w, c, w.phase)
             rev = ctrl.comp_reverse[c]
             if (rev == 1 and w.stance == 0) or (rev == 2 and w.stance == 1):
                 angle = -angle
@@ -506,10 +537,11 @@ def add_virtual_force(model: ModelArrays, ctrl: ControllerArrays, cd: Controller
 @wp.func
 def apply_stance_hip_rule(
     model: ModelArrays, ctrl: ControllerArrays, cd: ControllerDataArrays, data: DataArrays, w: Walker, hip_vf: vec3
-):  # fmt: skip
+) -> vec3:  # fmt: skip
     """SIMBICON: the stance hip makes the net torque on the pelvis equal the pelvis PD torque toward
     its target (trajectory in the heading-turned character frame): T_sh = -T_pelvis - sum of the other
-    pelvis joints; plus its share of the virtual force and Cartwheel's stance-hip damping."""
+    pelvis joints; plus its share of the virtual force and Cartwheel's stance-hip damping.
+    Returns the pelvis PD torque."""
     cid = w.cid
     nb = model.body_parent.shape[0]
     stance_hip = ctrl.role_body[ROLE_STANCE_HIP, w.stance]
@@ -534,6 +566,7 @@ def apply_stance_hip_rule(
     tl = wp.quat_rotate_inv(rot, t)
     tl = vec3(tl[0], wp.clamp(tl[1], -param(ctrl, w.cid, P_HIP_MAX_TWIST), param(ctrl, w.cid, P_HIP_MAX_TWIST)), tl[2])
     cd.joint_torque[cid, stance_hip] = wp.quat_rotate(rot, tl)
+    return t_pelvis
 
 
 @wp.func
@@ -549,14 +582,14 @@ def observe(cs: ControllerStateArrays, w: Walker, dt: f64):
 
 
 @wp.func
-def eval_walk_controller(
+def make_walker(
     cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
-    cd: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays,
-):  # fmt: skip
-    """Joint torques data.tau of the walking controller for candidate ``cid`` (needs begin_step)."""
-    nb = model.body_parent.shape[0]
+    state: StateArrays, data: DataArrays, level: f64,
+) -> Walker:  # fmt: skip
+    """The shared quantities of this control step (COM, character frame, commands, stance) of ``cid``."""
     w = Walker()
     w.cid = cid
+    w.level = level
     w.row = cid % ctrl.knot_phase.shape[0]
     w.origin = data.body_pos[cid, 0]
     com, com_vel = center_of_mass(model, data, cid, w.origin)
@@ -565,42 +598,64 @@ def eval_walk_controller(
     w.char_rot = heading_of(data.body_rot[cid, 0])
     w.command = schedule_at(state.time[cid], cmd.knot_time, cmd.knot_value, cid % cmd.knot_time.shape[0])
     w.v = wp.quat_rotate_inv(w.char_rot, com_vel)
-    w.stance = cs.stance[cid]
-    w.d = wp.quat_rotate_inv(w.char_rot, com - data.body_pos[cid, ctrl.role_body[ROLE_STANCE_ANKLE, w.stance]])
-    w.stance = advance_phase(model, ctrl, cs, state, data, metrics, w)
-    w.phase = cs.phase[cid]
+    return set_stance(ctrl, cs, data, w, cs.stance[cid])
+
+
+@wp.func
+def set_stance(ctrl: ControllerArrays, cs: ControllerStateArrays, data: DataArrays, w: Walker, stance: int) -> Walker:
+    """``w`` for ``stance``: the swing side, d (COM minus stance foot, character frame), phase and the
+    speed targets (learned velocity curves when learning is on)."""
+    w.stance = stance
+    w.phase = cs.phase[w.cid]
     w.side = ONE
-    if w.stance == 0:
+    if stance == 0:
         w.side = -ONE  # left stance: the swing leg is the right one (-x)
-    w.d = wp.quat_rotate_inv(w.char_rot, com - data.body_pos[cid, ctrl.role_body[ROLE_STANCE_ANKLE, w.stance]])
+    w.d = wp.quat_rotate_inv(w.char_rot, w.com - data.body_pos[w.cid, ctrl.role_body[ROLE_STANCE_ANKLE, stance]])
+    w.target_speed = wp.vec2d(w.command[0], w.command[1])
+    if ctrl.learn != 0:
+        w.target_speed = wp.vec2d(
+            w.command[0] * uniform_curve(w.phase, cs.curve_sagittal, w.cid, 0, NCURVE),
+            uniform_curve(w.phase, cs.curve_coronal, w.cid, NCURVE * stance, NCURVE),
+        )
+    return w
+
+
+@wp.func
+def joint_torques_to_tau(model: ModelArrays, cd: ControllerDataArrays, data: DataArrays, cid: int):
+    """Generalized forces tau = S^T T of the joint torques (the free root gets none)."""
+    for k in range(6):
+        data.tau[cid, k] = ZERO
+    for i in range(1, model.body_parent.shape[0]):
+        ds = model.body_qd_start[i]
+        t = cd.joint_torque[cid, i]
+        for k in range(joint_dof_count(model.body_jtype[i])):
+            data.tau[cid, ds + k] = wp.dot(wp.spatial_top(data.dof_motion[cid, ds + k]), t)
+
+
+@wp.func
+def eval_walk_controller(
+    cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
+    cd: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays, fluid: wp.vec4d,
+):  # fmt: skip
+    """Joint torques data.tau of the walking controller for candidate ``cid`` (needs begin_step, which
+    returns ``fluid`` = (level, density, viscosity, C_d))."""
+    w = make_walker(cid, model, ctrl, cmd, cs, state, data, fluid[0])
+    w = set_stance(ctrl, cs, data, w, advance_phase(model, ctrl, cs, state, data, metrics, w))
     # manual swing target while ascending and stable, else IPM; slewed over a tenth of a step
     goal = ZERO
-    if ctrl.manual_swing != 0 and cs.unstable[cid] == 0 and com_vel[1] > ZERO:
+    if ctrl.manual_swing != 0 and cs.unstable[cid] == 0 and w.com_vel[1] > ZERO:
         goal = ONE
     dt = model.timestep
     step_time = param(ctrl, cid, P_STEP_TIME)
     rate = dt / (f64(0.1) * step_time)
     cs.manual_weight[cid] = cs.manual_weight[cid] + wp.clamp(goal - cs.manual_weight[cid], -rate, rate)
-    # speed targets from the learned velocity curves
-    w.target_speed = wp.vec2d(w.command[0], w.command[1])
-    if ctrl.learn != 0:
-        w.target_speed = wp.vec2d(
-            w.command[0] * uniform_curve(w.phase, cs.curve_sagittal, cid, 0, NCURVE),
-            uniform_curve(w.phase, cs.curve_coronal, cid, NCURVE * w.stance, NCURVE),
-        )
     compute_targets(model, ctrl, cs, cd, w)
     w.com_offset = compute_swing_ik(model, ctrl, cs, cd, data, w)
     compute_pd_torques(model, ctrl, cd, data, w)
     add_gravity_compensation(model, ctrl, cd, data, w)
     hip_vf = add_virtual_force(model, ctrl, cd, data, w, virtual_force(ctrl, w, model_mass(model)))
     apply_stance_hip_rule(model, ctrl, cd, data, w, hip_vf)
-    for k in range(6):
-        data.tau[cid, k] = ZERO
-    for i in range(1, nb):
-        ds = model.body_qd_start[i]
-        t = cd.joint_torque[cid, i]
-        for k in range(joint_dof_count(model.body_jtype[i])):
-            data.tau[cid, ds + k] = wp.dot(wp.spatial_top(data.dof_motion[cid, ds + k]), t)
+    joint_torques_to_tau(model, cd, data, cid)
     observe(cs, w, dt)
     cs.phase[cid] = w.phase + dt / step_time
     accumulate_target_acceleration(cs, cd, metrics, state, ctrl, w, dt)
@@ -706,7 +761,7 @@ def simulate_walk(
     for s in range(nsteps):
         if state.failed[cid] != 0 or cs.fallen[cid] != 0:
             return
-        begin_step(cid, model, liquid, balls, state, data)
-        eval_walk_controller(cid, model, ctrl, cmd, cs, cd, state, data, metrics)
+        fluid = begin_step(cid, model, liquid, balls, state, data)
+        eval_walk_controller(cid, model, ctrl, cmd, cs, cd, state, data, metrics, fluid)
         finish_step(cid, model, state, data)
         update_metrics(model, ctrl, cmd, cs, cd, state, data, metrics, cid)

@@ -84,6 +84,15 @@ class ControllerArrays:
     swing_sagittal_comp: int  # curve: manual swing ankle offset ahead of the swing hip [m]
     swing_coronal_comp: int  # curve: manual swing ankle offset outward of the swing hip [m]
     params: wp.array2d(dtype=f64)  # per-candidate scalars, columns P_* above (1|N, NUM_PARAMS)
+    # state combiner (SPEC 6.11): trajectory sets on a grid of desired speeds x liquid levels
+    variant_count: int  # 0: no variants, the knot arrays above are used
+    variant_speeds: wp.array(dtype=f64)  # increasing [m/s] (NS,)
+    variant_levels: wp.array(dtype=f64)  # increasing [m] (NL,)
+    variant_phase: wp.array3d(dtype=f64)  # knot phases of variant s * NL + l (NS NL, nc, K)
+    variant_value: wp.array3d(dtype=f64)  # knot values (NS NL, nc, K)
+    back_level_slope: f64  # last pelvis_torso.x knot = slope * level + intercept when variants exist [rad/m]
+    back_level_intercept: f64  # [rad]
+    back_comp: int  # the pelvis_torso.x curve (-1: none)
     transition_phase: f64  # earliest phase for a foot-contact stance swap
     transition_force: f64  # swing-foot vertical ground force that swaps stance [N]
     step_limit: f64  # |IPM step| <= step_limit * leg_length

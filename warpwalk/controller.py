@@ -176,6 +176,23 @@ class LearningConfig:
 
 
 @dataclass(frozen=True)
+class VariantConfig:
+    """Knot values of some curves for one (desired speed, liquid level): a state-combiner set."""
+
+    speed: float  # m/s
+    level: float  # m
+    knots: dict[str, tuple[float, ...]]  # curve name -> knot values at the base curve's knot phases
+
+
+@dataclass(frozen=True)
+class CombinerConfig:
+    """The seed's rule for the combined controller: last pelvis_torso.x knot = slope * level + intercept."""
+
+    back_level_slope: float = 0.4623  # rad/m
+    back_level_intercept: float = -0.0156  # rad
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """A walking controller: timing, gains, trajectories, swing foot, IPM, virtual force, learning."""
 
@@ -193,6 +210,8 @@ class ControllerConfig:
     stance_hip: StanceHipConfig
     fall: FallConfig
     learning: LearningConfig
+    variant: tuple[VariantConfig, ...] = ()
+    combiner: CombinerConfig = CombinerConfig()
 
     def check(self, err):
         if self.step_time <= 0:
@@ -203,6 +222,10 @@ class ControllerConfig:
         for r in roles:
             if roles.count(r) > 1:
                 err("trajectory", f"two trajectories for {r!r}")
+        grid = {(v.speed, v.level) for v in self.variant}
+        speeds, levels = sorted({v.speed for v in self.variant}), sorted({v.level for v in self.variant})
+        if len(grid) != len(self.variant) or len(grid) != len(speeds) * len(levels):
+            err("variant", "variants must form a full grid of distinct (speed, level) pairs")
 
 
 def default_controller_path() -> Path:
@@ -335,6 +358,7 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
     a.knot_phase = wp.array(phase[None], dtype=wp.float64, device=DEVICE)
     a.knot_value = wp.array(value[None], dtype=wp.float64, device=DEVICE)
     a.swing_height_comp, a.swing_sagittal_comp, a.swing_coronal_comp = nc - 3, nc - 2, nc - 1
+    _combiner_arrays(a, cfg, names, phase, value, count)
     params = np.array([get(cfg) for _, get in PARAMS], dtype=np.float64)
     a.params = wp.array(params[None], dtype=wp.float64, device=DEVICE)
     a.transition_phase, a.transition_force = cfg.transition_phase, cfg.transition_force
@@ -349,6 +373,28 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
     return Controller(
         config=cfg, arrays=a, curve_names=names, knot_phase=phase, knot_value=value, knot_count=count, params=params
     )
+
+
+def _combiner_arrays(a: ControllerArrays, cfg: ControllerConfig, names, phase, value, count) -> None:
+    """State-combiner arrays: every variant's knots (the base's where a variant is silent)."""
+    speeds = sorted({v.speed for v in cfg.variant}) or [0.0]
+    levels = sorted({v.level for v in cfg.variant}) or [0.0]
+    vv = np.repeat(value[None], len(speeds) * len(levels), 0)
+    for v in cfg.variant:
+        k = speeds.index(v.speed) * len(levels) + levels.index(v.level)
+        for curve, knots in v.knots.items():
+            if curve not in names:
+                raise UserError(f"controller {cfg.name!r}: variant ({v.speed}, {v.level}): unknown curve {curve!r}")
+            c = names.index(curve)
+            if len(knots) != count[c]:
+                raise UserError(f"controller {cfg.name!r}: variant curve {curve!r} needs {count[c]} knot values")
+            vv[k, c, : count[c]] = knots
+    a.variant_count = len(cfg.variant)
+    a.variant_speeds, a.variant_levels = arr(speeds, wp.float64), arr(levels, wp.float64)
+    a.variant_phase = wp.array(np.repeat(phase[None], len(vv), 0), dtype=wp.float64, device=DEVICE)
+    a.variant_value = wp.array(vv, dtype=wp.float64, device=DEVICE)
+    a.back_level_slope, a.back_level_intercept = cfg.combiner.back_level_slope, cfg.combiner.back_level_intercept
+    a.back_comp = names.index("pelvis_torso.x") if "pelvis_torso.x" in names else -1
 
 
 def load_controller(model: Model, path: str | Path | None = None) -> Controller:

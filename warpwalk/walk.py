@@ -182,6 +182,8 @@ def run_walks(
     params: np.ndarray | None = None,
     fps: float | None = None,
     window: float | None = None,
+    warmup: float | None = None,
+    manual_swing: bool | None = None,
     threads: int | None = None,
     on_chunk=None,
 ) -> WalkResult:
@@ -192,13 +194,18 @@ def run_walks(
     repeat. ``fps`` records every candidate at that frame rate (frame k at the
     physics step nearest k / fps). ``window``: the mean speed and speed error
     are measured over the last ``window`` seconds (default: after the
-    controller's warm-up). ``on_chunk(t)`` is called after each launch (progress).
+    controller's warm-up). ``warmup`` [s] and ``manual_swing`` override the
+    controller file's. ``on_chunk(t)`` is called after each launch (progress).
     """
     cmds, liqs, throws = _as_list(commands), _as_list(liquid), _as_list(balls)
     rows = [1 if x is None else x.shape[0] for x in (knot_values, params)]
     n = max(len(cmds), len(liqs), len(throws), *rows)
     each = [(cmds[i % len(cmds)], liqs[i % len(liqs)], throws[i % len(throws)]) for i in range(n)]
     ctrl = controller.candidates(knot_values, params)
+    if warmup is not None:
+        ctrl.warmup = warmup
+    if manual_swing is not None:
+        ctrl.manual_swing = int(manual_swing)
     q0, qd0 = initial_state(model, controller, cmds, n)
     ball_rows = ball_arrays([t for _, _, t in each], [c.at(t.first)[0] for c, _, t in each])
     state = State(model, q0, qd0, nballs=ball_rows.ball_launch_time.shape[1])

@@ -1,0 +1,354 @@
+"""Walking-controller functions against independent references (finite differences, closed forms)."""
+
+import numpy as np
+import pytest
+import warp as wp
+
+import warpwalk as ww
+from conftest import axis_angle_quat, standing_pose
+from warpwalk import walk as W
+from warpwalk.balls import NO_BALLS, ball_arrays
+from warpwalk.controller import PARAM_NAMES, load_controller
+from warpwalk.kernels import controller_probe as P
+from warpwalk.kernels.controller import combiner_weights, ipm_step_offset
+from warpwalk.kernels.walk_types import CommandArrays
+from warpwalk.launch import launch
+from warpwalk.liquid import LiquidSchedule, liquid_arrays
+from warpwalk.runtime import DEVICE
+from warpwalk.schedule import schedule_arrays
+from warpwalk.state import State, make_data
+
+f64 = wp.float64
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def ctrl(model):
+    return load_controller(model)
+
+
+def _rotate(quat, v):
+    w, u = quat[..., :1], quat[..., 1:]
+    t = 2 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _qmul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
+
+
+def perturbed(model, q, dof, eps):
+    """q moved by eps along velocity DOF ``dof`` (ball joints: child-frame rotation)."""
+    q = q.copy()
+    ds, qs = model.body_qd_start.numpy(), model.body_q_start.numpy()
+    b = int(np.searchsorted(ds, dof, side="right") - 1)
+    k, s = dof - ds[b], qs[b]
+    if model.joint_types[b] == "ball":
+        q[s : s + 4] = _qmul(q[s : s + 4], axis_angle_quat(np.eye(3)[k], eps))
+    else:
+        q[s + k] += eps
+    return q
+
+
+def walking_pose(model, rng):
+    """A standing pose with every joint bent a little: a generic configuration."""
+    q = standing_pose(model)
+    for d in range(6, model.nv):
+        q = perturbed(model, q, d, rng.uniform(-0.25, 0.25))
+    return q
+
+
+def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), torques=None, params=None):
+    """Run one controller stage; returns (tau (nv,), stance-hip/pelvis vector, joint torques (nb, 3))."""
+    state = State(model, q[None])
+    data = make_data(model, 1)
+    cmds = [W.CommandSchedule()]
+    cs, cd = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1)
+    if torques is not None:
+        cd.joint_torque.assign(torques[None])
+    hip = wp.zeros(1, dtype=wp.vec3d, device=DEVICE)
+    arrays = ctrl.candidates(params=params[None] if params is not None else None)
+    launch(P.probe_stage, 1, [model.arrays, liquid_arrays([LiquidSchedule.make(level=level)]), ball_arrays([NO_BALLS], [0.0]),
+                              arrays, schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, stage, stance,
+                              wp.vec3d(*force), hip])  # fmt: skip
+    return data.tau.numpy()[0], hip.numpy()[0], cd.joint_torque.numpy()[0]
+
+
+def stance_leg_dofs(model, stance):
+    side = "l" if stance == 0 else "r"
+    ds = model.body_qd_start.numpy()
+    out = []
+    for b in ("UpperLeg", "LowerLeg", "Foot", "Toes"):
+        i = model.body_index(side + b)
+        n = {"ball": 3, "hinge": 1, "universal": 2}[model.joint_types[i]]
+        out += list(range(ds[i], ds[i] + n))
+    return out
+
+
+@pytest.mark.parametrize("level", [0.0, 0.6])
+@pytest.mark.parametrize("stance", [0, 1])
+def test_gravity_compensation_is_gradient_of_weight_minus_buoyancy(model, ctrl, stance, level):
+    # tau_k = dU/dq_k with U = sum_i m_i g y_i - B_i y_bi (buoyancy B_i at its centre, fixed in body i),
+    # for every joint off the stance leg; the stance leg gets none
+    q = walking_pose(model, np.random.default_rng(stance))
+    q[1] += 0.0 if level == 0 else -0.1
+    tau, _, _ = run_probe(model, ctrl, q, P.STAGE_GRAVITY, stance, level=level)
+    _, _, bf, bt = ww.liquid_wrench(model, q, np.zeros(model.nv), level, 1000.0, 1.0)
+    B = bf[0, :, 1]
+    safe = np.where(B > 0, B, 1.0)
+    lever = np.stack([bt[0, :, 2] / safe, np.zeros(model.nb), -bt[0, :, 0] / safe], -1) * (B > 0)[:, None]
+    mass = model.body_mass.numpy()
+    fk0 = ww.forward_kinematics(model, q)
+
+    def potential(qq):
+        fk = ww.forward_kinematics(model, qq)
+        # the buoyancy centre moves with its body: rotate its offset by the change of body orientation
+        centres = []
+        for i in range(model.nb):
+            q_rel = _qmul(fk["quat"][0, i], fk0["quat"][0, i] * np.array([1, -1, -1, -1]))
+            centres.append(fk["pos"][0, i] + _rotate(q_rel, lever[i]))
+        return (mass * G * fk["pos"][0, :, 1]).sum() - (B * np.array(centres)[:, 1]).sum()
+
+    skip = set(stance_leg_dofs(model, stance))
+    assert (tau[sorted(skip)] == 0).all() and (tau[:6] == 0).all()
+    eps = 1e-6
+    for d in range(6, model.nv):
+        if d in skip:
+            continue
+        fd = (potential(perturbed(model, q, d, eps)) - potential(perturbed(model, q, d, -eps))) / (2 * eps)
+        assert tau[d] == pytest.approx(fd, rel=1e-6, abs=1e-6), model.dof_names[d]
+    if level > 0:
+        assert (B > 0).sum() >= 4  # the legs were really immersed
+
+
+def test_virtual_force_is_weighted_chain_jacobian(model, ctrl):
+    # tau_k = d(F . W)/dq_k with the stance foot held still, W = P_4 + (1/M) sum_i (P_{i-1} - P_i) M_i
+    stance, force = 0, np.array([30.0, 0.0, 45.0])
+    q = walking_pose(model, np.random.default_rng(7))
+    params = ctrl.params.copy()
+    params[PARAM_NAMES.index("virtual_force.max_ankle_torque")] = 1e9
+    tau, hip, _ = run_probe(model, ctrl, q, P.STAGE_VIRTUAL_FORCE, stance, force=tuple(force), params=params)
+    names = ["torso", "pelvis", "lUpperLeg", "lLowerLeg", "lFoot"]
+    idx = [model.body_index(n) for n in names]
+    mass = model.body_mass.numpy()
+    par, ap = model.body_parent.numpy(), model.body_anchor_parent.numpy()
+
+    def chain_point(qq):
+        fk = ww.forward_kinematics(model, qq)
+        pos, quat = fk["pos"][0], fk["quat"][0]
+        anchors = [pos[par[b]] + _rotate(quat[par[b]], ap[b]) for b in (idx[0], idx[2], idx[3], idx[4])]
+        pts = [pos[idx[0]], *anchors]  # P_0 torso CoM, P_1 back, P_2 hip, P_3 knee, P_4 ankle
+        members = mass[[idx[0], idx[1], idx[2], idx[3]]]
+        w = pts[4] + sum((pts[i - 1] - pts[i]) * members[i - 1] for i in range(1, 5)) / members.sum()
+        foot = idx[4]
+        return _rotate(quat[foot] * np.array([1, -1, -1, -1]), w - pos[foot])  # in the stance foot's frame
+
+    fk = ww.forward_kinematics(model, q)
+    foot_rot = fk["quat"][0, idx[4]]
+    ds = model.body_qd_start.numpy()
+    dofs = list(range(ds[idx[0]], ds[idx[0]] + 3)) + stance_leg_dofs(model, stance)[:6]
+    hip_dofs = list(range(ds[idx[2]], ds[idx[2]] + 3))
+    thigh_rot = fk["quat"][0, idx[2]]
+    eps = 1e-6
+    for d in dofs:
+        fd = force @ _rotate(foot_rot, (chain_point(perturbed(model, q, d, eps)) - chain_point(perturbed(model, q, d, -eps))) / (2 * eps))
+        got = _rotate(thigh_rot, np.eye(3)[d - hip_dofs[0]]) @ hip if d in hip_dofs else tau[d]
+        assert got == pytest.approx(fd, rel=1e-6, abs=1e-7), model.dof_names[d]
+
+
+def test_stance_hip_rule_gives_pelvis_its_pd_torque(model, ctrl):
+    # net torque on the pelvis from its joints (each applies -T to it) = the pelvis PD torque
+    q = walking_pose(model, np.random.default_rng(3))
+    torques = np.random.default_rng(4).normal(size=(model.nb, 3)) * 20
+    params = ctrl.params.copy()
+    params[PARAM_NAMES.index("stance_hip.damping")] = 0.0
+    params[PARAM_NAMES.index("stance_hip.max_twist")] = 1e9
+    for stance in (0, 1):
+        _, t_pelvis, after = run_probe(model, ctrl, q, P.STAGE_STANCE_HIP, stance, torques=torques, params=params)
+        children = [i for i in range(model.nb) if model.body_parent.numpy()[i] == 0]
+        np.testing.assert_allclose(-after[children].sum(0), t_pelvis, atol=1e-9)
+        assert np.abs(t_pelvis).max() > 1.0  # the tilted pelvis really asks for a torque
+        other = [i for i in range(1, model.nb) if i != model.body_index("lUpperLeg" if stance == 0 else "rUpperLeg")]
+        np.testing.assert_array_equal(after[other], torques[other])  # only the stance hip changes
+
+
+def _leg_ik(model, hip, targets, normal=(1.0, 0.0, 0.0)):
+    th, sh, ft = model.body_index("rUpperLeg"), model.body_index("rLowerLeg"), model.body_index("rFoot")
+    n = len(targets)
+    rot, ang = wp.zeros(n, dtype=wp.quatd, device=DEVICE), wp.zeros(n, dtype=wp.float64, device=DEVICE)
+    vec = [wp.array(np.tile(x, (n, 1)) if np.ndim(x) == 1 else x, dtype=wp.vec3d, device=DEVICE) for x in (hip, targets, normal)]
+    wp.launch(P.probe_leg_ik, dim=n, inputs=[model.arrays, th, sh, ft, *vec, rot, ang], device=DEVICE)
+    return rot.numpy()[:, [3, 0, 1, 2]], ang.numpy()
+
+
+def _ankle_after_ik(model, q, rot, angle):
+    th, sh, ft = model.body_index("rUpperLeg"), model.body_index("rLowerLeg"), model.body_index("rFoot")
+    qs = model.body_q_start.numpy()
+    qq = q.copy()
+    qq[qs[th] : qs[th] + 4] = _qmul(q[3:7] * np.array([1, -1, -1, -1]), rot)  # thigh relative to the pelvis
+    qq[qs[sh]] = angle
+    fk = ww.forward_kinematics(model, qq)
+    return fk["pos"][0, sh] + _rotate(fk["quat"][0, sh], model.body_anchor_parent.numpy()[ft])
+
+
+def test_leg_ik_reaches_targets_and_clamps(model):
+    q = standing_pose(model)
+    fk = ww.forward_kinematics(model, q)
+    th = model.body_index("rUpperLeg")
+    hip = fk["pos"][0, 0] + _rotate(fk["quat"][0, 0], model.body_anchor_parent.numpy()[th])
+    rng = np.random.default_rng(5)
+    reach = 0.47 + np.linalg.norm([0.46, 0.01])
+    dirs = rng.normal(size=(20, 3)) * [0.3, 0.2, 0.4] + [0, -1, 0]
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    targets = hip + dirs * rng.uniform(0.35, 0.9, (20, 1))
+    rot, ang = _leg_ik(model, hip, targets)
+    for i in range(20):
+        assert np.linalg.norm(_ankle_after_ik(model, q, rot[i], ang[i]) - targets[i]) < 1e-9
+        assert ang[i] > 0  # the knee bends forward
+    far = hip + dirs[:5] * 1.5 * reach
+    rot, ang = _leg_ik(model, hip, far)
+    for i in range(5):
+        ankle = _ankle_after_ik(model, q, rot[i], ang[i])
+        assert np.linalg.norm(ankle - hip) == pytest.approx(0.993 * reach, rel=1e-6)
+        np.testing.assert_allclose((ankle - hip) / np.linalg.norm(ankle - hip), dirs[i], atol=1e-9)
+
+
+def _curve(phases, values, query):
+    k = len(phases)
+    pw = wp.array(np.asarray(phases, float)[None, None], dtype=wp.float64, device=DEVICE)
+    vw = wp.array(np.asarray(values, float)[None, None], dtype=wp.float64, device=DEVICE)
+    out = wp.zeros(len(query), dtype=wp.float64, device=DEVICE)
+    wp.launch(P.probe_curve, dim=len(query), inputs=[pw, vw, k, wp.array(np.asarray(query, float), dtype=wp.float64,
+                                                                         device=DEVICE), out], device=DEVICE)  # fmt: skip
+    return out.numpy()
+
+
+def test_catmull_rom_interpolates_and_is_c1():
+    rng = np.random.default_rng(6)
+    phases = np.array([0.1, 0.3, 0.45, 0.6, 0.8, 0.9]) + rng.uniform(-0.02, 0.02, 6)  # non-uniform spacing
+    values = rng.normal(size=6)
+    np.testing.assert_allclose(_curve(phases, values, phases), values, atol=1e-14)
+    np.testing.assert_allclose(_curve(phases, values, [0.0, 0.01, 0.99, 1.0]), [values[0]] * 2 + [values[-1]] * 2)
+    h = 1e-7  # the one-sided difference errs by about h |f''| / 2 < 1e-4 here
+    for p in phases[1:-1]:  # one-sided slopes agree at interior knots; curvature may jump (C1, not C2)
+        left = (_curve(phases, values, [p])[0] - _curve(phases, values, [p - h])[0]) / h
+        right = (_curve(phases, values, [p + h])[0] - _curve(phases, values, [p])[0]) / h
+        assert left == pytest.approx(right, abs=1e-4)
+    assert _curve([0.3], [1.5], [0.0, 0.7])[0] == 1.5  # a single knot is a constant
+
+
+@pytest.mark.parametrize("v", [0.1, 0.5, 1.0, 2.0])
+@pytest.mark.parametrize("h", [0.6, 1.0])
+def test_ipm_step_offset_conserves_pendulum_energy(v, h):
+    # the pendulum that comes to rest upright: 1/2 v^2 + g h = g L with L = sqrt(h^2 + d^2)
+    d = float(ipm_step_offset(f64(v), f64(h), f64(G)))
+    assert 0.5 * v * v + G * h == pytest.approx(G * np.hypot(h, d), rel=1e-12)
+    assert float(ipm_step_offset(f64(-v), f64(h), f64(G))) == pytest.approx(-d)
+
+
+def test_combiner_weights():
+    w = lambda vd, a, b: np.array(combiner_weights(f64(vd), f64(a), f64(b)))  # noqa: E731
+    np.testing.assert_allclose(w(0.3, 0.3, 0.7), [1.0, 0.0])  # f = f1 at Vd = V1 (the seed prints them swapped)
+    np.testing.assert_allclose(w(0.7, 0.3, 0.7), [0.0, 1.0])
+    np.testing.assert_allclose(w(0.5, 0.3, 0.7), [0.5, 0.5])
+    for vd in (0.35, 0.45, 0.6):
+        a = w(vd, 0.3, 0.7)
+        assert a.sum() == pytest.approx(1.0) and a[0] > 0 and a[1] > 0
+        np.testing.assert_allclose(w(vd, 0.7, 0.3), a[::-1])  # symmetric in the two sets
+        assert (a[0] > a[1]) == (abs(vd - 0.3) < abs(vd - 0.7))  # the nearer set weighs more
+        expected = (vd - 0.7) ** 2 / ((vd - 0.3) ** 2 + (vd - 0.7) ** 2)
+        assert a[0] == pytest.approx(expected)
+    np.testing.assert_allclose(w(0.1, 0.3, 0.7), [1.0, 0.0])  # nearest outside the range
+    np.testing.assert_allclose(w(1.2, 0.3, 0.7), [0.0, 1.0])
+
+
+class Learner:
+    """Drive end_of_step_learning with synthetic per-knot observations (one candidate)."""
+
+    def __init__(self, model, ctrl, speed=0.7):
+        self.state = State(model, model.q_rest[None])
+        self.cmds = [W.CommandSchedule.make(speed=speed)]
+        self.cs = W._controller_state(model, ctrl, self.state, self.cmds)
+        self.metrics = W._metrics(1)
+        self.args = [ctrl.arrays, schedule_arrays(self.cmds, CommandArrays), self.cs, self.metrics]
+        self.speed = speed
+
+    def step(self, sagittal_multiplier, coronal=None, mean_speed=None, t=10.0):
+        obs = np.zeros((1, 20))
+        obs[0, :10] = np.asarray(sagittal_multiplier) * self.speed
+        obs[0, 10:] = 0.0 if coronal is None else coronal
+        self.cs.obs_sum.assign(obs)
+        self.cs.obs_count.assign(np.ones((1, 10)))
+        dur = 0.6
+        self.cs.step_duration.assign(np.array([dur]))
+        self.cs.step_speed_sum.assign(np.array([(self.speed if mean_speed is None else mean_speed) * dur]))
+        launch(P.probe_learning, 1, [*self.args, t])
+
+    @property
+    def curve(self):
+        return self.cs.curve_sagittal.numpy()[0]
+
+
+def test_velocity_curve_update_is_bounded_and_rescaled(model, ctrl):
+    lr = Learner(model, ctrl)
+    k = np.arange(10)
+    shape = 1.0 + 0.3 * np.sin(2 * np.pi * k / 9)  # mean 1 over the knots: no rescaling
+    lr.step(shape)
+    var = np.abs(shape - 1.0).sum() / 20  # mean variation over sagittal + coronal knots
+    np.testing.assert_allclose(lr.curve - 1.0, np.clip(shape - 1.0, -var, var), atol=1e-12)
+    assert lr.cs.unstable.numpy()[0] == 0
+
+
+def learning_rule(curve, obs_multiplier, coronal_curve, coronal_obs, vd, vc, prev_coronal):
+    """numpy statement of SPEC 6.10 (stable step): move each knot toward its observation by at most
+    the mean variation, rescale the sagittal curve by desired / observed mean, shift the coronal one."""
+    var = (np.abs(obs_multiplier - curve).sum() + np.abs(coronal_obs - coronal_curve).sum()) / 20
+    curve = curve + np.clip(obs_multiplier - curve, -var, var)
+    curve = curve * (1.0 / obs_multiplier.mean())
+    coronal = coronal_curve + np.clip(coronal_obs - coronal_curve, -var, var)
+    return curve, coronal + vc - 0.5 * (coronal_obs.mean() + prev_coronal), var
+
+
+def test_velocity_curve_follows_the_rule_and_converges(model, ctrl):
+    # a walker whose speed over the step has a fixed shape: the curve converges to a fixed point,
+    # step by step as the numpy statement of the rule predicts
+    lr = Learner(model, ctrl)
+    k = np.arange(10)
+    observed = 1.1 + 0.2 * np.cos(2 * np.pi * k / 9)
+    curve, coronal, prev = np.ones(10), np.zeros(10), 0.0
+    for _ in range(40):
+        lr.step(observed)
+        curve, coronal, var = learning_rule(curve, observed, coronal, np.zeros(10), 1.0, 0.0, prev)
+        np.testing.assert_allclose(lr.curve, curve, atol=1e-12)
+        assert lr.cs.unstable.numpy()[0] == 0
+    before = lr.curve.copy()
+    lr.step(observed)
+    assert np.abs(lr.curve - before).max() < 1e-9  # converged: the rule has reached its fixed point
+    assert np.abs(lr.curve - 1.0).max() > 0.01  # ... and it has learned something
+
+
+def test_unstable_steps_reset_the_curves(model, ctrl):
+    lr = Learner(model, ctrl)
+    lr.step(np.full(10, 1.1))
+    assert not np.allclose(lr.curve, 1.0)
+    wild = np.where(np.arange(10) % 2 == 0, 3.0, -1.0)  # variation far above the threshold
+    for n in range(1, 7):
+        lr.step(wild)
+        assert lr.cs.unstable.numpy()[0] == 1
+        if n <= 5:
+            assert not np.allclose(lr.curve, 1.0)
+    np.testing.assert_allclose(lr.curve, 1.0)  # more than 5 unstable in a row: back to V_d
+    assert lr.metrics.unstable_steps.numpy()[0] == 6
+
+
+def test_ipm_offset_is_bounded(model, ctrl):
+    lr = Learner(model, ctrl)
+    for _ in range(50):
+        lr.step(np.ones(10), mean_speed=0.0)  # far too slow, every step
+    assert lr.cs.delta.numpy()[0] == pytest.approx(-0.09)
+    for _ in range(100):
+        lr.step(np.ones(10), mean_speed=3.0)
+    assert lr.cs.delta.numpy()[0] == pytest.approx(0.09)

@@ -1,0 +1,117 @@
+"""The seed paper's objective (SPEC section 7) as a sweep plug-in: ``space`` and ``evaluate``.
+
+Parameters (SPEC 7): every knot of the swing-foot trajectory (height, manual
+sagittal and coronal offsets) and of the coronal-axis (x: pitch) trajectories of
+the pelvis (``root.x``), back (``pelvis_torso.x``), stance ankle, swing ankle and
+stance knee; not arms, neck or gains. They are named ``<curve>[<knot>]``, e.g.
+``STANCE_Knee.x[2]``, and decode straight into the controller's knot arrays
+(``Controller.decode``), so a sweep's best file replays with ``warpwalk walk --params``.
+The manual swing-foot trajectory is switched on for optimized walks (its knots are
+what the optimizer shapes).
+
+Objective, per candidate (eq. 3 of the seed with its typo fixed: gamma weighs f_drag):
+
+    f = (alpha E / E_n + beta A / A_n + gamma D / D_n) (1 + 0.1 |Delta| / 0.09) + f_speed + f_balance
+
+E, A, D: integrals after the warm-up of sum_joints |tau| (energy), 0.25 sum |theta_d''|
++ 0.75 sum |theta''| (accelerations) and sum_joints |drag torque about the joint| (drag),
+accumulated in the kernels; Delta: mean |IPM offset| over the window; f_speed = 1e10 if
+the mean speed over the window is off by more than 1 % of V_d; f_balance = 1e15 if any
+step was unstable or the character fell. E_n, A_n, D_n: normalization constants from
+the sweep's [problem] table (``norm_energy``, ``norm_accel``, ``norm_drag``), by default
+NORMS below: the terms of the default controller, per second, averaged over the
+paper's levels 0-1 m at 0.7 m/s (``warpwalk calibrate`` runs the seed's procedure
+instead: the mean over single-criterion optimizations).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .controller import load_controller
+from .liquid import LiquidSchedule
+from .model import load_character
+from .walk import CommandSchedule, run_walks
+
+OPTIMIZED_CURVES = ("swing.height", "swing.sagittal", "swing.coronal", "root.x", "pelvis_torso.x",
+                    "STANCE_Ankle.x", "SWING_Ankle.x", "STANCE_Knee.x")  # fmt: skip
+# knot bounds per curve (rad or m)
+BOUNDS = {
+    "swing.height": (0.055, 0.5),
+    "swing.sagittal": (-0.4, 0.6),
+    "swing.coronal": (-0.1, 0.3),
+    "root.x": (-0.3, 0.4),
+    "pelvis_torso.x": (-0.3, 0.6),
+    "STANCE_Ankle.x": (-0.8, 0.8),
+    "SWING_Ankle.x": (-1.2, 1.6),
+    "STANCE_Knee.x": (-0.05, 0.8),
+}
+# default normalization constants per simulated second (see module docstring)
+NORMS = {"norm_energy": 130.0, "norm_accel": 160.0, "norm_drag": 40.0}
+SPEED_PENALTY = 1e10
+BALANCE_PENALTY = 1e15
+DELTA_MAX = 0.09
+
+_cache: dict = {}
+
+
+def _controller(problem: dict):
+    key = problem.get("controller")
+    if key not in _cache:
+        model = load_character()
+        _cache[key] = (model, load_controller(model, key))
+    return _cache[key]
+
+
+def parameter_names(ctrl) -> list[str]:
+    return [f"{c}[{j}]" for c in OPTIMIZED_CURVES for j in range(ctrl.knot_count[ctrl.curve_names.index(c)])]
+
+
+def space(problem: dict, cell: dict) -> dict:
+    """Names, start (the controller's knots), bounds and initial step of the parameter vector."""
+    _, ctrl = _controller(problem)
+    names = parameter_names(ctrl)
+    x0, lo, hi = [], [], []
+    for c in OPTIMIZED_CURVES:
+        i = ctrl.curve_names.index(c)
+        for j in range(ctrl.knot_count[i]):
+            a, b = BOUNDS[c]
+            x0.append(float(np.clip(ctrl.knot_value[i, j], a, b))), lo.append(a), hi.append(b)
+    return {"names": names, "x0": np.array(x0), "lower": np.array(lo), "upper": np.array(hi), "sigma0": 0.1}
+
+
+def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[str, np.ndarray]:
+    """The objective and its parts (arrays of N) from walk metrics; weights = (alpha, beta, gamma)."""
+    alpha, beta, gamma = weights
+    energy = metrics["energy"] / (norms["norm_energy"] * window)
+    accel = metrics["accel"] / (norms["norm_accel"] * window)
+    drag = metrics["drag"] / (norms["norm_drag"] * window)
+    penalty = 1.0 + 0.1 * np.minimum(np.abs(metrics["mean_delta"]), DELTA_MAX) / DELTA_MAX
+    base = (alpha * energy + beta * accel + gamma * drag) * penalty
+    speed = np.where(metrics["speed_error"] > 0.01, SPEED_PENALTY, 0.0)
+    balance = np.where((metrics["unstable_steps"] > 0) | metrics["fell"], BALANCE_PENALTY, 0.0)
+    return {"fitness": base + speed + balance, "f_energ": energy, "f_acc": accel, "f_drag": drag,
+            "delta_factor": penalty, "f_speed": speed, "f_balance": balance}  # fmt: skip
+
+
+def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+    """Walk every row of X in its cell's liquid level at its speed; the objective and its terms."""
+    model, ctrl = _controller(problem)
+    knots, params = ctrl.decode(parameter_names(ctrl), X)
+    duration, warmup = float(problem["duration"]), float(problem["warmup"])
+    density, viscosity = float(problem.get("density", 1000.0)), float(problem.get("viscosity", 1.0))
+    res = run_walks(
+        model, ctrl, duration=duration, knot_values=knots, params=params, manual_swing=True, warmup=warmup,
+        commands=[CommandSchedule.make(speed=c["speed"]) for c in cells],
+        liquid=[LiquidSchedule.make(level=c["level"], density=density, viscosity=viscosity) for c in cells],
+    )  # fmt: skip
+    norms = {k: float(problem.get(k, v)) for k, v in NORMS.items()}
+    out = []
+    for i, cell in enumerate(cells):
+        m = {k: v[i : i + 1] for k, v in res.metrics.items() if np.ndim(v) == 1}
+        terms = objective_terms(m, cell["weights"], norms, duration - warmup)
+        row = {k: float(v[0]) for k, v in terms.items()}
+        row.update(mean_speed=float(m["mean_speed"][0]), unstable_steps=float(m["unstable_steps"][0]),
+                   fell=float(m["fell"][0]), max_slip_m=float(m["max_stance_slip"][0]))  # fmt: skip
+        out.append(row)
+    return out
