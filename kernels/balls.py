@@ -2,7 +2,7 @@
 
 A ball waits (inactive, not simulated) until its launch time, then appears
 at an offset from the pelvis (character frame) with a launch velocity
-(character frame). Contacts are penalty spring-dampers, F_n = max(0, k d - c v_n),
+(character frame). Contacts are penalty spring-dampers, F_n = max(0, k d - c v_n) with the ball's k and c,
 with Coulomb friction on the sliding velocity (regularized below 1 cm/s):
 ball against every collision shape of the character (sphere, capsule, box;
 the opposite force goes to the body at the contact point) and against the
@@ -59,8 +59,8 @@ def eval_balls(cid: int, model: ModelArrays, balls: BallArrays, state: StateArra
     row = cid % balls.ball_launch_time.shape[0]
     t = state.time[cid]
     dt = model.timestep
-    kn = model.contact_kn
-    cn = model.contact_cn
+    kn = balls.ball_stiffness[row]
+    cn = balls.ball_damping[row]
     up = vec3(ZERO, ONE, ZERO)
     heading = data.body_rot[cid, 0]
     heading = wp.normalize(quat(ZERO, heading[1], ZERO, heading[3]))

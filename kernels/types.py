@@ -143,3 +143,5 @@ class BallArrays:
     ball_radius: wp.array(dtype=f64)  # [m] (1|N,)
     ball_mass: wp.array(dtype=f64)  # [kg] (1|N,)
     ball_friction: wp.array(dtype=f64)  # Coulomb coefficient against the character and ground (1|N,)
+    ball_stiffness: wp.array(dtype=f64)  # contact spring [N/m] (1|N,)
+    ball_damping: wp.array(dtype=f64)  # contact damper [N s/m] (1|N,)

@@ -94,6 +94,8 @@ class Walker:
     command: wp.vec4d  # (V_sagittal, V_coronal, step width, heading)
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
     level: f64  # liquid level now [m]
+    g_eff: f64  # apparent gravity (weight minus buoyancy, per unit mass) [m/s^2]
+    drag_accel: vec3  # averaged liquid drag per unit mass, world, horizontal [m/s^2]
     side: f64  # +1 if the swing leg is the left one
     com_offset: f64  # desired coronal COM offset from the stance foot [m]
 
@@ -188,12 +190,15 @@ def swing_ankle_target(
     the character frame (Cartwheel-3D's initialStep and IPM step), so the foot is placed
     relative to where the body is; the height follows the swing curve.
     """
-    g = wp.length(model.gravity)
+    g = w.g_eff
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
+    # an inverted pendulum under gravity and a steady horizontal drag a balances about the tilted
+    # vertical (a, -g): its foot goes h a / g further along a (behind the COM for a forward walk)
+    tilt = wp.quat_rotate_inv(w.char_rot, w.drag_accel) * (h / g)
     sz = param(ctrl, w.cid, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(ctrl, w.cid, P_IPM_SHORTENING)
-    sz = wp.clamp(sz + cs.delta[w.cid], -lim, lim)
-    sx = param(ctrl, w.cid, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
+    sz = wp.clamp(sz + tilt[2] + cs.delta[w.cid], -lim, lim)
+    sx = param(ctrl, w.cid, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g) + tilt[0]
     # step width (after Cartwheel's adjustCoronalStepLocation): while the coronal speed is near its
     # command, place the foot half the width outward of the COM and keep the COM there
     half_width = HALF * w.command[2] * w.side
@@ -598,6 +603,19 @@ def make_walker(
     w.char_rot = heading_of(data.body_rot[cid, 0])
     w.command = schedule_at(state.time[cid], cmd.knot_time, cmd.knot_value, cid % cmd.knot_time.shape[0])
     w.v = wp.quat_rotate_inv(w.char_rot, com_vel)
+    # liquid forces on the whole character: buoyancy now, drag averaged over about a step
+    drag = vec3(ZERO, ZERO, ZERO)
+    lift = ZERO
+    for i in range(model.body_parent.shape[0]):
+        drag = drag + wp.spatial_bottom(data.body_drag[cid, i])
+        lift = lift + wp.spatial_bottom(data.body_buoyancy[cid, i])[1]
+    mass = model_mass(model)
+    rate = wp.min(model.timestep / param(ctrl, cid, P_STEP_TIME), ONE)
+    f = cs.fluid_force[cid]
+    f = f + (vec3(drag[0], ZERO, drag[2]) - f) * rate
+    cs.fluid_force[cid] = f
+    w.drag_accel = f / mass
+    w.g_eff = wp.max(wp.length(model.gravity) - lift / mass, f64(0.2) * wp.length(model.gravity))
     return set_stance(ctrl, cs, data, w, cs.stance[cid])
 
 

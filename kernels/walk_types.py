@@ -142,6 +142,7 @@ class ControllerStateArrays:
     target_age: wp.array(dtype=int)  # control steps since the last stance swap (targets are continuous after 2) (N,)
     manual_weight: wp.array(dtype=f64)  # blend of the manual swing target (1) vs the IPM target (0) (N,)
     fallen: wp.array(dtype=int)  # 1 once fallen; the candidate is then frozen (N,)
+    fluid_force: wp.array(dtype=vec3)  # total liquid drag on the character, averaged over ~a step [N], world (N,)
 
 
 @wp.struct

@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pytest
+import tomli_w
 
 import warpwalk as ww
 from warpwalk.character import BodyConfig, CharacterConfig, ShapeConfig, load_character_config
@@ -88,5 +89,29 @@ def run_cli(*args, timeout=600):
 
 
 __all__ = [
-    "ShapeConfig", "axis_angle_quat", "hold_gains", "random_states", "run_cli", "single_body", "standing_pose", "variant",
+    "ShapeConfig", "axis_angle_quat", "hold_gains", "random_states", "run_cli", "single_body", "standing_pose",
+    "tiny_sweep_toml", "variant",
 ]  # fmt: skip
+
+
+def tiny_sweep_toml(levels=(0.0, 0.5), duration: float = 2.0) -> str:
+    """The smallest real sweep of the walking objective: one run per level [m] at 0.7 m/s, f(3,6,1), 4
+    candidates x 1 generation of ``duration`` s walks with a 1 s warm-up. Its best walks do not meet the
+    speed test: that is not what the tests using it check."""
+    return tomli_w.dumps({
+        "name": "tiny", "seed": 0,
+        "study": [{"name": "t", "levels": list(levels), "speeds": [0.7], "weights": [[3.0, 6.0, 1.0]], "seeds": [1]}],
+        "cma": {"popsize": 4, "max_generations": 1, "sigma0": 0.1},
+        "problem": {"duration": duration, "warmup": 1.0},
+    })  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def tiny_sweep(tmp_path_factory):
+    """Output directory of ``tiny_sweep_toml()``, run once per session in-process; tests must not write into it."""
+    from warpwalk.sweep import run_sweep
+
+    d = tmp_path_factory.mktemp("tiny_sweep")
+    (d / "tiny.toml").write_text(tiny_sweep_toml())
+    run_sweep(d / "tiny.toml", d / "out", workers=1, progress=False)
+    return d / "out"

@@ -311,9 +311,13 @@ def test_interrupted_checkpoint_write_keeps_the_previous_one(toy_config, referen
     assert read_checkpoint(out)["generation"] == 2
     assert len(history(out)) == 3 * 2  # generation 3's lines were written, not covered by the checkpoint
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []  # temp file removed
-    (out / f".{CHECKPOINT}.stray.pkl").write_bytes(b"half a checkpoint")  # as left by a kill -9 mid-write
+    # temporary files as left by a kill -9 mid-write (mkstemp names): removed by the resume
+    (out / f".{CHECKPOINT}.k1ll9xab.pkl").write_bytes(b"half a checkpoint")
+    best = next((out / "best").iterdir())
+    (best.parent / f".{best.name}.k1ll9xcd.json").write_bytes(b'{"names": [')
     run_sweep(toy_config, out, resume=True, workers=1, progress=False)
     assert results(out) == results(reference)
+    assert [p for p in out.rglob(".*") if p.is_file()] == []
 
 
 def _refused(out: Path, config: Path, match: str, **kw):

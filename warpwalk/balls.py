@@ -33,11 +33,15 @@ class BallThrows:
     interval: float = 3.0
     distance: float = 1.5
     friction: float = 0.5
+    # contact of a sand-filled medicine ball with the torso (or the ground): a soft spring,
+    # contact time pi sqrt(m / k) = 70 ms at 5 kg, damping ratio 0.3 (restitution ~0.37)
+    stiffness: float = 1.0e4  # N/m
+    damping: float = 134.0  # N s/m
 
     def __post_init__(self):
         if self.count < 0:
             raise UserError(f"--balls: must be >= 0, got {self.count}")
-        for name in ("mass", "speed", "radius", "interval", "distance"):
+        for name in ("mass", "speed", "radius", "interval", "distance", "stiffness"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise UserError(f"--ball-{name.replace('_', '-')}: must be > 0, got {v}")
@@ -77,6 +81,8 @@ def ball_arrays(throws: list[BallThrows], walk_speeds: list[float]) -> BallArray
     a.ball_radius = wp.array([t.radius for t in th], dtype=wp.float64, device=DEVICE)
     a.ball_mass = wp.array([t.mass for t in th], dtype=wp.float64, device=DEVICE)
     a.ball_friction = wp.array([t.friction for t in th], dtype=wp.float64, device=DEVICE)
+    a.ball_stiffness = wp.array([t.stiffness for t in th], dtype=wp.float64, device=DEVICE)
+    a.ball_damping = wp.array([t.damping for t in th], dtype=wp.float64, device=DEVICE)
     return a
 
 

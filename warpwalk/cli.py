@@ -37,11 +37,15 @@ def _cmd_walk(args) -> int:
     return 0
 
 
+def _check_workers(args) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers: must be >= 1, got {args.workers}")
+
+
 def _cmd_optimize(args) -> int:
     from .sweep import run_sweep
 
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers: must be >= 1, got {args.workers}")
+    _check_workers(args)
     summary = run_sweep(args.sweep, args.out, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
                         seed=args.seed, progress=sys.stderr.isatty())  # fmt: skip
     print(json.dumps(summary, indent=1) if args.json else _format_sweep(summary))
@@ -51,8 +55,56 @@ def _cmd_optimize(args) -> int:
 def _format_sweep(summary: dict) -> str:
     lines = [f"sweep {summary.get('name', '')}: {len(summary.get('runs', []))} runs"]
     for r in summary.get("runs", []):
-        lines.append(f"  {r.get('name')}: best fitness {r.get('best')}")
+        lines.append(f"  {r.get('name')}: best fitness {r.get('best_fitness')}")
     return "\n".join(lines)
+
+
+def _cmd_export(args) -> int:
+    from .export_command import format_exports, run_export
+
+    summaries = run_export(args)
+    print(json.dumps(summaries, indent=1) if args.json else format_exports(summaries))
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from .plot_command import run_plot
+
+    print(f"wrote {run_plot(args.source, args.out)}")
+    return 0
+
+
+def _cmd_combine(args) -> int:
+    from .combine import combine
+
+    s = combine(args.dirs, args.out, weights=args.weights, base=args.base)
+    grid = f"speeds {', '.join(map(str, s['speeds']))} m/s x levels {', '.join(map(str, s['levels']))} m"
+    print(f"wrote {s['out']}: {s['variants']} variants ({grid})")
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from .calibrate import calibrate
+
+    _check_workers(args)
+    if args.generations is not None and args.generations < 1:
+        raise UserError(f"--generations: must be >= 1, got {args.generations}")
+    r = calibrate(args.sweep, args.out, generations=args.generations, resume=args.resume, workers=args.workers,
+                  scheduler=args.scheduler, progress=sys.stderr.isatty())  # fmt: skip
+    print(json.dumps({k: v for k, v in r.items() if k != "text"}, indent=1) if args.json
+          else f"{r['text']}wrote {r['norms_file']}")  # fmt: skip
+    return 0
+
+
+def _weights(text: str) -> tuple[float, float, float]:
+    """argparse type of --weights A,B,C."""
+    try:
+        w = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        w = ()
+    if len(w) != 3:
+        raise argparse.ArgumentTypeError(f"expected three numbers A,B,C, got {text!r}")
+    return w
 
 
 def _cmd_bench(args) -> int:
@@ -61,6 +113,18 @@ def _cmd_bench(args) -> int:
     result = run_bench(candidates=args.candidates, duration=args.duration, mujoco=not args.no_mujoco)
     print(json.dumps(result, indent=2) if args.json else format_table(result))
     return 0
+
+
+def _usd_shapes_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--usd-shapes", choices=["implicit", "mesh"], default="implicit",
+                   help="USD shapes: implicit prims (default; physics tools) or meshes (Blender keeps their materials)")
+
+
+def _sweep_run_options(p: argparse.ArgumentParser, what: str) -> None:
+    """--resume, --workers, --scheduler of the commands that run a sweep."""
+    p.add_argument("--resume", action="store_true", help=f"continue the {what} in DIR from its checkpoint")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: CPU cores)")
+    p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://host:8786")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -84,29 +148,29 @@ def build_parser() -> argparse.ArgumentParser:
         "Speeds, step width, heading and the liquid's level, density and viscosity are numbers or schedules: "
         "t:value pairs, linear in between, e.g. --level 0:0.2,30:0.8 (0.2 m at 0 s to 0.8 m at 30 s)."))  # fmt: skip
     w.add_argument("--config", metavar="F", help="controller TOML (default: configs/controller/walk.toml)")
-    w.add_argument("--params", metavar="F", help="parameter file from a sweep (best/<run>.json)")
+    w.add_argument("--params", metavar="F", help="parameter file from a sweep (best/<run>.json): walks as the sweep "
+                   "did (its controller, warm-up and swing mode; its speed, level, liquid and duration unless given)")
     w.add_argument("--character", metavar="F", help="character TOML (default: the embedded Bip)")
-    w.add_argument("--speed", default="0.7", metavar="V", help="desired sagittal speed [m/s] or schedule (default 0.7)")
+    w.add_argument("--speed", metavar="V", help="desired sagittal speed [m/s] or schedule (default 0.7)")
     w.add_argument("--coronal-speed", default="0", metavar="V", help="desired sideways speed [m/s], + = left (default 0)")
     w.add_argument("--step-width", default="0.1", metavar="W", help="step width [m] (default 0.1)")
     w.add_argument("--heading", default="0", metavar="RAD", help="desired heading about the vertical [rad] (default 0)")
-    w.add_argument("--level", default="0", metavar="H", help="liquid level above the ground [m] (default 0: no liquid)")
-    w.add_argument("--liquid", default="water", metavar="NAME", help="liquid preset (water, sea_water, brine, olive_oil, "
+    w.add_argument("--level", metavar="H", help="liquid level above the ground [m] (default 0: no liquid)")
+    w.add_argument("--liquid", metavar="NAME", help="liquid preset (water, sea_water, brine, olive_oil, "
                    "maple_syrup) or a TOML file; --density/--viscosity override it (default water)")  # fmt: skip
-    w.add_argument("--density", metavar="RHO", help="liquid density [kg/m^3] or schedule")
-    w.add_argument("--viscosity", metavar="MU", help="viscosity ratio to water's or schedule")
-    w.add_argument("--duration", default="20", metavar="S", help="simulated seconds (default 20)")
+    w.add_argument("--density", metavar="RHO", help="liquid density [kg/m^3] or schedule (default: the liquid's)")
+    w.add_argument("--viscosity", metavar="MU", help="viscosity ratio to water's or schedule (default: the liquid's)")
+    w.add_argument("--duration", metavar="S", help="simulated seconds (default 20)")
     w.add_argument("--window", type=float, metavar="S", help="measure the mean speed over the last S seconds "
-                   "(default: everything after the 2 s warm-up)")  # fmt: skip
+                   "(default: everything after the warm-up: the controller's 2 s, or the parameter file's)")  # fmt: skip
     w.add_argument("--balls", type=int, default=0, metavar="N", help="throw N balls at the torso (from 4 s, every 3 s, "
                    "alternately from the left and the front; default 0)")  # fmt: skip
     w.add_argument("--ball-mass", default="5", metavar="KG", help="ball mass [kg] (default 5)")
     w.add_argument("--ball-speed", default="5", metavar="V", help="ball speed [m/s] (default 5)")
     w.add_argument("--usd", metavar="PATH", help="write the walk as a USD animation (.usda, .usdc, .usdz)")
-    w.add_argument("--usd-shapes", choices=["implicit", "mesh"], default="implicit",
-                   help="USD shapes: implicit prims (default; physics tools) or meshes (Blender keeps their materials)")
+    _usd_shapes_option(w)
     w.add_argument("--fps", type=float, default=60.0, help="frames per second of the USD/plot recording (default 60)")
-    w.add_argument("--plot", metavar="PNG", help="write plots of the walk to this PNG")
+    w.add_argument("--plot", metavar="PNG", help="write plots of the walk to this PNG (checked before the walk)")
     w.add_argument("--json", action="store_true", help="print one JSON object (keys: see README)")
     w.set_defaults(func=_cmd_walk)
 
@@ -115,12 +179,60 @@ def build_parser() -> argparse.ArgumentParser:
         "evaluated together; checkpoints after every generation, --resume continues after a crash."))  # fmt: skip
     o.add_argument("--sweep", required=True, metavar="F", help="sweep TOML (e.g. configs/sweeps/quick.toml)")
     o.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    o.add_argument("--resume", action="store_true", help="continue the sweep in DIR from its checkpoint")
-    o.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: CPU cores)")
-    o.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://host:8786")
+    _sweep_run_options(o, "sweep")
     o.add_argument("--seed", type=int, metavar="S", help="sweep seed (default: the file's)")
     o.add_argument("--json", action="store_true", help="print the summary as JSON")
     o.set_defaults(func=_cmd_optimize)
+
+    e = sub.add_parser("export", help="replay best walks of a sweep and write them as USD", description=(
+        "Replay the best walk of every run of a sweep directory (all runs in one batch), or the walk of one "
+        "best file (best/<run>.json), exactly as the sweep walked it, and write it as a USD animation with the "
+        "run, speed, liquid, fitness, parameters and metrics in the layer metadata. Output paths are checked "
+        "before the walks are simulated."))  # fmt: skip
+    e.add_argument("source", metavar="DIR|PARAMS", help="sweep output directory (warpwalk optimize --out) or best file")
+    e.add_argument("--usd", required=True, metavar="PATH", help="for a sweep: directory of <run>.<format> files "
+                   "(created if absent); for a best file: the USD file (.usda, .usdc, .usdz)")  # fmt: skip
+    e.add_argument("--format", choices=["usda", "usdc", "usdz"], help="file format of a sweep's files (default usda)")
+    e.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    _usd_shapes_option(e)
+    e.add_argument("--json", action="store_true", help="print a JSON list: per file the walk summary (as walk --json) "
+                   "plus run, params_file, fitness and usd")  # fmt: skip
+    e.set_defaults(func=_cmd_export)
+
+    pl = sub.add_parser("plot", help="PNG plots of a sweep or of a best walk", description=(
+        "Plot a sweep directory (best fitness per generation per run, the best parameters per run, each metric "
+        "of the generation's best) or a best file's walk, replayed as the sweep walked it at 30 fps (COM speed vs "
+        "desired, learned velocity curve, Delta, joint targets vs actual, liquid forces, filmstrip)."))  # fmt: skip
+    pl.add_argument("source", metavar="DIR|PARAMS", help="sweep output directory or best file (best/<run>.json)")
+    pl.add_argument("--out", metavar="PNG", help="output PNG (default: DIR/plots.png, or beside the best file "
+                    "with the suffix .png)")  # fmt: skip
+    pl.set_defaults(func=_cmd_plot)
+
+    c = sub.add_parser("combine", help="assemble the combined controller from sweep runs", description=(
+        "Write a controller file for the state combiner (SPEC 6.11): the base controller plus one [[variant]] "
+        "table per (speed, level) with the optimized curves' knots of that run's best file. The runs with the "
+        "chosen weights must cover a full grid of speeds x levels, once each. The swing ankle of every level "
+        "is the mean of the levels >= 0.25 m (per speed); the last pelvis-torso key follows the base's "
+        "[combiner] rule. Walk with it: warpwalk walk --config CONTROLLER.toml."))  # fmt: skip
+    c.add_argument("dirs", nargs="+", metavar="DIR", help="sweep output directories")
+    c.add_argument("--out", required=True, metavar="CONTROLLER.toml", help="output controller file")
+    c.add_argument("--weights", type=_weights, default=(3.0, 6.0, 1.0), metavar="A,B,C",
+                   help="objective weights of the runs to combine (default 3,6,1)")  # fmt: skip
+    c.add_argument("--base", metavar="F", help="base controller TOML (default: configs/controller/walk.toml)")
+    c.set_defaults(func=_cmd_combine)
+
+    k = sub.add_parser("calibrate", help="normalization constants of the objective (seed's procedure)", description=(
+        "Run the sweep's grid with single-criterion weights (1,0,0), (0,1,0), (0,0,1) into DIR (the derived "
+        "sweep is DIR/calibration.toml; checkpoints as optimize) and write DIR/norms.toml: each constant is the "
+        "mean over the runs that optimize its term alone of that term per second at the run's best candidate. "
+        "Paste its norm_energy, norm_accel and norm_drag lines into a sweep's [problem] table; without them "
+        "the objective uses its cheap default (see warpwalk/objective.py)."))  # fmt: skip
+    k.add_argument("--sweep", required=True, metavar="F", help="sweep TOML whose grid to calibrate on")
+    k.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    k.add_argument("--generations", type=int, metavar="G", help="CMA-ES generations per run (default: the sweep's)")
+    _sweep_run_options(k, "calibration")
+    k.add_argument("--json", action="store_true", help="print norms, runs per norm, penalized runs and paths as JSON")
+    k.set_defaults(func=_cmd_calibrate)
 
     b = sub.add_parser("bench", help="measure simulation throughput", description=(
         "Measure candidate-steps per second and real-time factor for batches of N candidates "

@@ -7,7 +7,9 @@ stance knee; not arms, neck or gains. They are named ``<curve>[<knot>]``, e.g.
 ``STANCE_Knee.x[2]``, and decode straight into the controller's knot arrays
 (``Controller.decode``), so a sweep's best file replays with ``warpwalk walk --params``.
 The manual swing-foot trajectory is switched on for optimized walks (its knots are
-what the optimizer shapes).
+what the optimizer shapes). ``space`` also returns these walk settings besides the cell
+(``replay_settings``), which the sweep stores in each best file, so that ``warpwalk walk
+--params``, ``warpwalk export`` and ``warpwalk plot`` replay a best walk exactly.
 
 Objective, per candidate (eq. 3 of the seed with its typo fixed: gamma weighs f_drag):
 
@@ -48,6 +50,8 @@ BOUNDS = {
 }
 # default normalization constants per simulated second (see module docstring)
 NORMS = {"norm_energy": 130.0, "norm_accel": 160.0, "norm_drag": 40.0}
+# (normalization constant, walk metric, objective term) in the order of the weights (alpha, beta, gamma)
+NORMED = (("norm_energy", "energy", "f_energ"), ("norm_accel", "accel", "f_acc"), ("norm_drag", "drag", "f_drag"))
 SPEED_PENALTY = 1e10
 BALANCE_PENALTY = 1e15
 DELTA_MAX = 0.09
@@ -77,39 +81,53 @@ def space(problem: dict, cell: dict) -> dict:
         for j in range(ctrl.knot_count[i]):
             a, b = BOUNDS[c]
             x0.append(float(np.clip(ctrl.knot_value[i, j], a, b))), lo.append(a), hi.append(b)
-    return {"names": names, "x0": np.array(x0), "lower": np.array(lo), "upper": np.array(hi), "sigma0": 0.1}
+    return {"names": names, "x0": np.array(x0), "lower": np.array(lo), "upper": np.array(hi), "sigma0": 0.1,
+            "replay": replay_settings(problem)}  # fmt: skip
+
+
+def replay_settings(problem: dict) -> dict:
+    """The walk settings of every evaluation besides the cell (JSON-ready; a best file's "replay"):
+    controller file (None: the default), duration and warm-up [s], manual swing on, density [kg/m^3]
+    and viscosity ratio of the liquid."""
+    return {"controller": problem.get("controller"), "duration": float(problem["duration"]),
+            "warmup": float(problem["warmup"]), "manual_swing": True, "density": float(problem.get("density", 1000.0)),
+            "viscosity": float(problem.get("viscosity", 1.0))}  # fmt: skip
+
+
+def cell_walks(cells: list[dict], replay: dict) -> dict:
+    """``run_walks`` keywords that walk each cell (speed [m/s], level [m]) as the evaluations do."""
+    return dict(
+        duration=replay["duration"], warmup=replay["warmup"], manual_swing=replay["manual_swing"],
+        commands=[CommandSchedule.make(speed=c["speed"]) for c in cells],
+        liquid=[LiquidSchedule.make(level=c["level"], density=replay["density"], viscosity=replay["viscosity"])
+                for c in cells],
+    )  # fmt: skip
 
 
 def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[str, np.ndarray]:
-    """The objective and its parts (arrays of N) from walk metrics; weights = (alpha, beta, gamma)."""
-    alpha, beta, gamma = weights
-    energy = metrics["energy"] / (norms["norm_energy"] * window)
-    accel = metrics["accel"] / (norms["norm_accel"] * window)
-    drag = metrics["drag"] / (norms["norm_drag"] * window)
+    """The objective and its parts (arrays of N) from walk metrics; weights = (alpha, beta, gamma).
+    Also the raw terms per second of the window, ``<metric>_per_s`` (``warpwalk calibrate`` averages them)."""
+    raw = {f"{metric}_per_s": metrics[metric] / window for _, metric, _ in NORMED}
+    normed = {term: raw[f"{metric}_per_s"] / norms[norm] for norm, metric, term in NORMED}
     penalty = 1.0 + 0.1 * np.minimum(np.abs(metrics["mean_delta"]), DELTA_MAX) / DELTA_MAX
-    base = (alpha * energy + beta * accel + gamma * drag) * penalty
+    base = sum(w * normed[term] for w, (_, _, term) in zip(weights, NORMED)) * penalty
     speed = np.where(metrics["speed_error"] > 0.01, SPEED_PENALTY, 0.0)
     balance = np.where((metrics["unstable_steps"] > 0) | metrics["fell"], BALANCE_PENALTY, 0.0)
-    return {"fitness": base + speed + balance, "f_energ": energy, "f_acc": accel, "f_drag": drag,
-            "delta_factor": penalty, "f_speed": speed, "f_balance": balance}  # fmt: skip
+    return {"fitness": base + speed + balance, **normed, "delta_factor": penalty, "f_speed": speed,
+            "f_balance": balance, **raw}  # fmt: skip
 
 
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     """Walk every row of X in its cell's liquid level at its speed; the objective and its terms."""
     model, ctrl = _controller(problem)
     knots, params = ctrl.decode(parameter_names(ctrl), X)
-    duration, warmup = float(problem["duration"]), float(problem["warmup"])
-    density, viscosity = float(problem.get("density", 1000.0)), float(problem.get("viscosity", 1.0))
-    res = run_walks(
-        model, ctrl, duration=duration, knot_values=knots, params=params, manual_swing=True, warmup=warmup,
-        commands=[CommandSchedule.make(speed=c["speed"]) for c in cells],
-        liquid=[LiquidSchedule.make(level=c["level"], density=density, viscosity=viscosity) for c in cells],
-    )  # fmt: skip
+    replay = replay_settings(problem)
+    res = run_walks(model, ctrl, knot_values=knots, params=params, **cell_walks(cells, replay))
     norms = {k: float(problem.get(k, v)) for k, v in NORMS.items()}
     out = []
     for i, cell in enumerate(cells):
         m = {k: v[i : i + 1] for k, v in res.metrics.items() if np.ndim(v) == 1}
-        terms = objective_terms(m, cell["weights"], norms, duration - warmup)
+        terms = objective_terms(m, cell["weights"], norms, replay["duration"] - replay["warmup"])
         row = {k: float(v[0]) for k, v in terms.items()}
         row.update(mean_speed=float(m["mean_speed"][0]), unstable_steps=float(m["unstable_steps"][0]),
                    fell=float(m["fell"][0]), max_slip_m=float(m["max_stance_slip"][0]))  # fmt: skip

@@ -13,7 +13,9 @@ these two keys filled in when absent, to both functions):
   ``evaluate(problem, cells, X (B, P)) -> list[dict]``, one dict per row with
   ``"fitness"`` (float; NaN/inf = failed simulation) and optional float metrics;
 - ``space = "module:function"`` (default ``warpwalk.objective:space``):
-  ``space(problem, cell) -> {"names", "x0", "lower", "upper", "sigma0"}``.
+  ``space(problem, cell) -> {"names", "x0", "lower", "upper", "sigma0"}`` and an
+  optional ``"replay"``: a JSON-ready dict of the walk settings the objective uses
+  besides the cell, copied into the best files (see ``warpwalk.objective``).
 
 A cell is ``{"run", "name", "study", "level" [m], "speed" [m/s],
 "weights" [alpha, beta, gamma], "seed"}``.
@@ -40,9 +42,10 @@ Outputs in the out dir (every write atomic except the history append):
   ``generation_best``, ``best`` (best so far), ``sigma``, ``metrics`` (of the
   generation's best candidate). Lines are appended and fsynced before the
   checkpoint that covers them; a resume cuts what a checkpoint does not cover;
-- ``best/<run-name>.json``: ``{"names", "values", "cell", "fitness",
+- ``best/<run-name>.json``: ``{"names", "values", "cell", "replay", "fitness",
   "metrics", "generation"}`` of the run's best finite candidate (no file while
-  a run has none), the input of ``warpwalk walk --params``;
+  a run has none; ``replay`` = the space's, {} if none), the input of
+  ``warpwalk walk --params``, ``export``, ``plot`` and ``combine``;
 - ``summary.json``: runs, best fitness per run, evaluations, wall time [s],
   candidate evaluations per second.
 """
@@ -66,7 +69,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .errors import UserError
-from .files import atomic_write_bytes, atomic_write_text
+from .files import atomic_write_bytes, atomic_write_text, remove_temporaries
 from .tomlconfig import build, read_toml
 from .workers import open_backend, resolve_function
 
@@ -180,10 +183,15 @@ def _resolve_problem(problem, where: str) -> dict:
 
 def load_sweep(path: str | Path) -> SweepConfig:
     """Load and validate a sweep TOML file (UserError naming file and key on any problem)."""
-    raw = read_toml(path)
+    return parse_sweep(read_toml(path), str(path))
+
+
+def parse_sweep(raw: dict, where: str) -> SweepConfig:
+    """Validate the parsed TOML ``raw`` of a sweep file named ``where`` (in errors)."""
+    raw = dict(raw)
     problem = raw.pop("problem", {})
-    cfg = build(SweepConfig, raw, str(path))
-    return dataclasses.replace(cfg, problem=_resolve_problem(problem, str(path)))
+    cfg = build(SweepConfig, raw, where)
+    return dataclasses.replace(cfg, problem=_resolve_problem(problem, where))
 
 
 def expand_grid(cfg: SweepConfig) -> list[dict]:
@@ -236,8 +244,11 @@ def _check_space(space, dotted: str) -> dict:
         names = [str(n) for n in space["names"]]
         arrays = {k: np.asarray(space[k], dtype=np.float64) for k in ("x0", "lower", "upper")}
         sigma0 = space.get("sigma0")
+        replay = space.get("replay") or {}
+        json.dumps(replay, allow_nan=False)
     except (TypeError, KeyError, ValueError) as e:
-        raise UserError(f"{dotted}: must return names, x0, lower, upper, sigma0: {e}") from None
+        raise UserError(f"{dotted}: must return names, x0, lower, upper, sigma0 and an optional JSON-ready replay: "
+                        f"{e}") from None  # fmt: skip
     if len(set(names)) != len(names) or any(a.shape != (len(names),) for a in arrays.values()):
         raise UserError(f"{dotted}: names must be unique and x0, lower, upper of shape ({len(names)},)")
     x0, lo, hi = arrays["x0"], arrays["lower"], arrays["upper"]
@@ -245,7 +256,9 @@ def _check_space(space, dotted: str) -> dict:
         raise UserError(f"{dotted}: bounds must be finite with lower < upper and lower <= x0 <= upper")
     if sigma0 is not None and not 0 < sigma0 <= 1:
         raise UserError(f"{dotted}: sigma0 must be None or in (0, 1], got {sigma0!r}")
-    return {"names": names, **arrays, "sigma0": sigma0}
+    if not isinstance(replay, dict):
+        raise UserError(f"{dotted}: replay must be a dict, got {replay!r}")
+    return {"names": names, **arrays, "sigma0": sigma0, "replay": replay}
 
 
 def cma_options(cfg: CMAConfig, lower: np.ndarray, upper: np.ndarray, seed: np.random.SeedSequence) -> dict:
@@ -265,7 +278,8 @@ def cma_options(cfg: CMAConfig, lower: np.ndarray, upper: np.ndarray, seed: np.r
 
 @dataclasses.dataclass
 class _Run:
-    """One CMA-ES run: its cell, parameter names, optimizer and best finite candidate so far."""
+    """One CMA-ES run: its cell, parameter names, optimizer, best finite candidate so far and the
+    objective's replay settings."""
 
     cell: dict
     names: list[str]
@@ -273,6 +287,7 @@ class _Run:
     best: dict | None = None  # {"values", "fitness", "metrics", "generation"}
     evaluations: int = 0
     failed: int = 0
+    replay: dict = dataclasses.field(default_factory=dict)
 
     @classmethod
     def start(cls, cfg: SweepConfig, cell: dict, seed: int) -> _Run:
@@ -280,7 +295,8 @@ class _Run:
         space = _check_space(resolve_function(dotted)(cfg.problem, cell), dotted)
         sigma0 = next(s for s in (cfg.cma.sigma0, space["sigma0"], DEFAULT_SIGMA0) if s is not None)
         opts = cma_options(cfg.cma, space["lower"], space["upper"], np.random.SeedSequence([seed, cell["run"]]))
-        return cls(cell, space["names"], cma.CMAEvolutionStrategy(space["x0"].tolist(), sigma0, opts))
+        es = cma.CMAEvolutionStrategy(space["x0"].tolist(), sigma0, opts)
+        return cls(cell, space["names"], es, replay=space["replay"])
 
     @property
     def done(self) -> bool:
@@ -311,7 +327,7 @@ class _Run:
 
     def best_record(self) -> dict:
         """Contents of ``best/<run-name>.json``."""
-        return {"names": self.names, "cell": self.cell, **self.best}
+        return {"names": self.names, "cell": self.cell, "replay": self.replay, **self.best}
 
     def to_state(self) -> dict:
         return {**dataclasses.asdict(dataclasses.replace(self, es=None)), "es": self.es.pickle_dumps()}
@@ -479,6 +495,9 @@ def run_sweep(config_path, out_dir, *, resume=False, workers=None, scheduler=Non
     cells = expand_grid(cfg)
     _check_objective(cfg.problem, str(config_path))
     restoring = _check_out_dir(out, resume)
+    if restoring:
+        for d in (out, out / "best"):
+            remove_temporaries(d)  # of a write interrupted by a crash or kill -9
     sweep = _restore(out, fp) if restoring else _Sweep(fp, [_Run.start(cfg, c, seed) for c in cells])
     backend = open_backend(workers, scheduler)
     try:

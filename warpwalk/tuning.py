@@ -2,13 +2,14 @@
 
 This is how the constants of configs/controller/walk.toml were chosen: CMA-ES
 over a subset of the controller's scalars and trajectory knots, each
-candidate walking a set of scenarios (desired speeds x liquid levels, from a
-standing start). Minimized, summed over scenarios:
+candidate walking the scenarios of ``problem["scenarios"]`` ([speed m/s,
+level m] pairs, water, from a standing start). Minimized, summed over scenarios:
 
-    100 * fell * (1 + time left / duration)   # falling, and falling early
-    + 10 * relative speed error              # mean speed over the window
-    + max(0, slip - 3 mm) / 1 mm             # largest stance-foot slide in a step
-    + unstable steps
+    100 * fell * (1 + time left / duration)      # falling, and falling early
+    + min(speed error / 1 %, 20)                 # mean speed over the last ``window`` s
+    + min(max(0, slip - 3 mm) / 1 mm, 20)        # largest stance-foot slide in a step
+    + min(unstable steps, 20)
+    + 2 |Delta| / 0.09                           # prefer an unsaturated IPM offset
 
 Run with ``warpwalk optimize --sweep configs/sweeps/tune_default.toml --out DIR``;
 copy the best values into the controller file.
@@ -81,15 +82,14 @@ def space(problem: dict, cell: dict) -> dict:
 
 
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
-    """Robustness fitness (module docstring) of each row over problem["speeds"] x problem["levels"]."""
+    """Robustness fitness (module docstring) of each row over problem["scenarios"]."""
     model, ctrl = _controller(problem)
-    speeds, levels = problem["speeds"], problem["levels"]
-    scenarios = [(v, h) for v in speeds for h in levels]
+    scenarios = [tuple(map(float, s)) for s in problem["scenarios"]]
     s = len(scenarios)
     knots, params = ctrl.decode(_layout(ctrl)[0], X)
     duration = float(problem["duration"])
     res = run_walks(
-        model, ctrl, duration=duration,
+        model, ctrl, duration=duration, window=float(problem["window"]),
         commands=[CommandSchedule.make(speed=v) for v, _ in scenarios] * len(X),
         liquid=[LiquidSchedule.make(level=h) for _, h in scenarios] * len(X),
         knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0),
@@ -97,9 +97,10 @@ def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     m = {k: v.reshape(len(X), s) for k, v in res.metrics.items() if np.ndim(v) == 1}
     left = np.where(m["fell"], duration - m["fall_time"], 0.0) / duration
     fell = 100.0 * m["fell"] * (1.0 + left)
-    speed = 10.0 * np.where(m["fell"], 1.0, np.minimum(m["speed_error"], 1.0))
-    slip = np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001
-    fitness = (fell + speed + np.minimum(slip, 100.0) + m["unstable_steps"]).sum(1)
+    speed = np.where(m["fell"], 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
+    slip = np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0)
+    delta = 2.0 * np.abs(m["delta"]) / 0.09
+    fitness = (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
     return [
         {"fitness": float(f), "falls": float(m["fell"][i].sum()), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
          "max_speed_error": float(m["speed_error"][i].max())}  # fmt: skip

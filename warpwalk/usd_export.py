@@ -31,7 +31,6 @@ and ``scene.render.fps_base = round(fps) / fps`` yourself.
 
 from __future__ import annotations
 
-import os
 import tempfile
 from pathlib import Path
 
@@ -40,7 +39,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdUtils, Vt
 
 from .character import ShapeConfig
 from .errors import UserError
-from .files import atomic_path
+from .files import atomic_path, check_output_dir
 from .model import Model
 from .recording import Recording
 
@@ -68,11 +67,7 @@ def check_usd_path(path, shapes: str = "implicit") -> Path:
         raise UserError(f"{path}: unknown USD file extension {ext!r} (expected one of: {', '.join(EXTENSIONS)})")
     if shapes not in SHAPE_MODES:
         raise UserError(f"shapes: unknown mode {shapes!r} (expected one of: {', '.join(SHAPE_MODES)})")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise UserError(f"{path}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise UserError(f"{path}: directory {parent} is not writable")
+    check_output_dir(path)
     return path
 
 

@@ -124,6 +124,7 @@ def _controller_state(model: Model, ctrl: Controller, state: State, commands: li
         target_age=_zeros(n, wp.int32),
         manual_weight=_zeros(n, wp.float64),
         fallen=_zeros(n, wp.int32),
+        fluid_force=_zeros(n, wp.vec3d),
     )
 
 
@@ -253,6 +254,7 @@ def _sample(metrics, cs, data, t) -> dict:
         "desired_distance": metrics.desired_distance.numpy().copy(),
         "window_time": metrics.window_time.numpy().copy(),
         "delta": cs.delta.numpy().copy(),
+        "max_stance_slip": metrics.max_stance_slip.numpy().copy(),
         "drag_force": np.linalg.norm(drag, axis=1),
         "buoyancy": buoy[:, 1].copy(),
     }

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
-import json
+import argparse
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -17,26 +14,16 @@ from .controller import load_controller
 from .errors import UserError
 from .liquid import LiquidSchedule, load_liquid
 from .model import load_character
+from .plots import check_png_path, plot_walk
+from .replay import DEFAULT_REPLAY, ParamsFile, load_params, sim_progress
 from .schedule import parse_schedule
+from .usd_export import check_usd_path, export_usd
 from .walk import CommandSchedule, run_walks
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
 CONVERGED_WINDOW = 5.0  # s
-
-
-def load_params(path: str | Path) -> tuple[list[str], np.ndarray, dict]:
-    """Names, values and the rest of a parameter file (a sweep's best/<run>.json)."""
-    p = Path(path)
-    try:
-        d = json.loads(p.read_text())
-        names, values = list(d["names"]), np.asarray(d["values"], dtype=np.float64)
-    except FileNotFoundError:
-        raise UserError(f"{p}: no such file") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
-        raise UserError(f"{p}: not a parameter file (needs 'names' and 'values'): {e}") from None
-    if values.shape != (len(names),) or not np.isfinite(values).all():
-        raise UserError(f"{p}: 'values' must be {len(names)} finite numbers")
-    return names, values, d
+# options without a default in argparse (None: unset), filled in by with_defaults: [m/s], [m], [s]
+WALK_DEFAULTS = {"speed": "0.7", "level": "0", "duration": "20", "liquid": "water"}
 
 
 def _number(text: str, name: str, positive: bool = False) -> float:
@@ -72,73 +59,84 @@ def walk_inputs(args):
     return commands, liquid, balls
 
 
-@contextlib.contextmanager
-def _progress(duration: float, enabled: bool):
-    if not enabled:
-        yield None
-        return
-    from tqdm import tqdm
-
-    with tqdm(total=round(duration, 2), unit="sim s", file=sys.stderr, leave=False, dynamic_ncols=True) as bar:
-
-        def update(t):
-            bar.update(round(t, 2) - bar.n)
-
-        yield update
+def with_defaults(args, params: ParamsFile | None) -> argparse.Namespace:
+    """``args`` with the options left unset (None) filled in: from the parameter file's cell (speed,
+    level) and replay settings (duration; density and viscosity unless --liquid is given), if it has
+    them, else from WALK_DEFAULTS."""
+    cell, replay = (params.cell, params.replay) if params else ({}, {})
+    liquid = {} if args.liquid is not None else {k: replay.get(k) for k in ("density", "viscosity")}
+    given = {"speed": cell.get("speed"), "level": cell.get("level"), "duration": replay.get("duration"), **liquid}
+    filled = {k: repr(float(v)) for k, v in given.items() if v is not None and getattr(args, k) is None}
+    defaults = {k: v for k, v in WALK_DEFAULTS.items() if getattr(args, k) is None}
+    return argparse.Namespace(**{**vars(args), **defaults, **filled})
 
 
 def run_walk_command(args) -> dict:
-    """Run the walk described by ``args``; write the USD / plot; return the JSON-ready summary."""
+    """Run the walk described by ``args``; write the USD / plot; return the JSON-ready summary.
+
+    With ``--params``, the file's replay settings (controller unless --config, warm-up, manual swing)
+    apply, and its cell and liquid unless given (``with_defaults``): a best file walks as in the sweep."""
+    params = load_params(args.params) if args.params else None
+    args = with_defaults(args, params)
+    replay = {**DEFAULT_REPLAY, **params.replay} if params else DEFAULT_REPLAY
     duration = _number(args.duration, "duration", positive=True)
     if args.fps <= 0:
         raise UserError(f"--fps: must be > 0, got {args.fps}")
-    model = load_character(args.character)
-    controller = load_controller(model, args.config)
-    commands, liquid, balls = walk_inputs(args)
-    knots = params = None
-    if args.params:
-        names, values, _ = load_params(args.params)
-        knots, params = controller.decode(names, values)
     if args.usd:
-        from .usd_export import check_usd_path
-
-        check_usd_path(args.usd)
+        check_usd_path(args.usd, args.usd_shapes)
+    if args.plot:
+        check_png_path(args.plot)
+    model = load_character(args.character)
+    config = args.config or replay["controller"]
+    controller = load_controller(model, config)
+    commands, liquid, balls = walk_inputs(args)
+    knots, params_rows = controller.decode(params.names, params.values) if params else (None, None)
     fps = args.fps if (args.usd or args.plot) else None
     t0 = time.perf_counter()
-    with _progress(duration, sys.stderr.isatty() and duration >= 5.0) as tick:
+    with sim_progress(duration, True) as tick:
         res = run_walks(
             model, controller, duration=duration, commands=commands, liquid=liquid, balls=balls,
-            knot_values=knots, params=params, fps=fps, window=args.window, on_chunk=tick,
+            knot_values=knots, params=params_rows, fps=fps, window=args.window, warmup=replay["warmup"],
+            manual_swing=replay["manual_swing"], on_chunk=tick,
         )  # fmt: skip
     wall = time.perf_counter() - t0
-    summary = walk_summary(res, commands, liquid, balls, duration, wall)
+    summary = walk_summary(res, liquid, balls, duration, wall)
     if args.usd:
-        from .usd_export import export_usd
-
         rec = res.recordings[0]
-        meta = {**summary, "controller": str(args.config or "default"), "params_file": str(args.params or "")}
-        rec.metadata = {k: v for k, v in meta.items() if v is not None}
-        if args.params:
-            rec.metadata["parameter_names"], rec.metadata["parameter_values"] = names, [float(v) for v in values]
+        rec.metadata = usd_metadata(summary, config, params)
         export_usd(model, rec, args.usd, shapes=args.usd_shapes)
         summary["usd"] = str(args.usd)
     if args.plot:
-        from .plots import plot_walk
-
-        plot_walk(model, res, args.plot)
+        plot_walk(model, res, args.plot, delta_max=controller.config.learning.delta_max)
         summary["plot"] = str(args.plot)
     return summary
 
 
-def walk_summary(res, commands, liquid, balls, duration: float, wall: float) -> dict:
-    """The documented JSON object of one walk (candidate 0)."""
-    m = {k: v[0] for k, v in res.metrics.items() if np.ndim(v) == 1}
+def usd_metadata(summary: dict, controller, params: ParamsFile | None) -> dict:
+    """customLayerData of a walk's USD: its summary, controller file and, from a parameter file, its
+    path, parameter names and values, and for a sweep's best file its run, desired speed [m/s] (the
+    cell's), fitness and objective metrics."""
+    meta = {**summary, "controller": str(controller or "default")}
+    if params:
+        meta.update(params_file=str(params.path), parameter_names=params.names,
+                    parameter_values=[float(v) for v in params.values])  # fmt: skip
+        if params.cell:
+            metrics = {k: v for k, v in (params.metrics or {}).items() if v is not None}
+            meta.update(run=params.run, speed=float(params.cell["speed"]), fitness=params.fitness,
+                        objective_metrics=metrics)  # fmt: skip
+    return {k: v for k, v in meta.items() if v is not None}
+
+
+def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: int = 0) -> dict:
+    """The documented JSON object of one walk: ``candidate`` of ``res``, walked in ``liquid`` with ``balls``."""
+    c = candidate
+    m = {k: v[c] for k, v in res.metrics.items() if np.ndim(v) == 1}
     s = res.series
     t = s["time"]
     k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - 1e-9))
-    span = max(s["window_time"][-1, 0] - s["window_time"][k0, 0], 1e-12)
-    end_speed = (s["distance"][-1, 0] - s["distance"][k0, 0]) / span
-    end_desired = (s["desired_distance"][-1, 0] - s["desired_distance"][k0, 0]) / span
+    span = max(s["window_time"][-1, c] - s["window_time"][k0, c], 1e-12)
+    end_speed = (s["distance"][-1, c] - s["distance"][k0, c]) / span
+    end_desired = (s["desired_distance"][-1, c] - s["desired_distance"][k0, c]) / span
     end_error = abs(end_speed - end_desired) / max(abs(end_desired), 1e-9)
     sim = float(m["sim_seconds"])
     return {

@@ -1,0 +1,71 @@
+"""``warpwalk calibrate``: the derived single-criterion sweep, norms = means of the optimized raw terms
+at the runs' best candidates, resume, refusals."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from conftest import tiny_sweep_toml
+from test_export import assert_one_line_error, run_main
+from warpwalk import cli
+from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS
+from warpwalk.objective import NORMED, NORMS
+from warpwalk.replay import read_sweep_dir
+from warpwalk.sweep import HISTORY, expand_grid, load_sweep
+
+# 2 levels x 3 single criteria = 6 runs x 4 candidates x 1 generation of 1.5 s walks
+SWEEP = tiny_sweep_toml(levels=(0.25, 0.5), duration=1.5)
+
+
+@pytest.fixture(scope="module")
+def calibration(tmp_path_factory):
+    """(sweep file, out dir, printed JSON) of ``warpwalk calibrate --sweep F --out DIR --workers 1 --json``."""
+    d = tmp_path_factory.mktemp("calibrate")
+    (d / "sweep.toml").write_text(SWEEP)
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = cli.main(["calibrate", "--sweep", str(d / "sweep.toml"), "--out", str(d / "out"), "--workers", "1",
+                         "--json"])  # fmt: skip
+    return d / "sweep.toml", d / "out", (code, printed.getvalue())
+
+
+def test_calibration_sweep_is_the_grid_with_single_criteria(calibration):
+    _, out, _ = calibration
+    cells = expand_grid(load_sweep(out / CALIBRATION))
+    assert {(c["level"], c["speed"], tuple(c["weights"])) for c in cells} == {
+        (h, 0.7, tuple(w)) for h in (0.25, 0.5) for w in UNIT_WEIGHTS}  # fmt: skip
+    assert len(cells) == 6 and (out / HISTORY).exists()
+
+
+def test_norms_are_the_mean_raw_terms_of_the_single_criterion_bests(calibration):
+    _, out, (code, printed) = calibration
+    assert code == 0
+    runs, best = read_sweep_dir(out)
+    norms = tomllib.loads((out / NORMS_FILE).read_text())
+    assert json.loads(printed)["norms"] == norms and set(norms) == set(NORMS)
+    for (norm, metric, term), unit in zip(NORMED, UNIT_WEIGHTS):
+        values = [best[r["name"]].metrics[f"{metric}_per_s"] for r in runs if r["weights"] == unit]
+        assert len(values) == 2 and norms[norm] == np.mean(values)
+        for r in runs:  # the recorded raw terms are the normalized ones times the norm the sweep used
+            m = best[r["name"]].metrics
+            assert m[f"{metric}_per_s"] == pytest.approx(m[term] * NORMS[norm], rel=1e-12)
+
+
+def test_resume_and_refusals(calibration, capsys):
+    sweep, out, _ = calibration
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    args = ["calibrate", "--sweep", sweep, "--out", out, "--workers", "1"]
+    assert_one_line_error(capsys, "already holds a calibration; pass --resume", *args)
+    assert_one_line_error(capsys, "holds another calibration", *args, "--resume", "--generations", "2")
+    assert_one_line_error(capsys, "--generations: must be >= 1", *args, "--generations", "0")
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    code, printed, _ = run_main(capsys, *args, "--resume")  # finished: nothing left to run, same norms
+    assert code == 0 and printed.endswith(f"wrote {out / NORMS_FILE}\n") and "norm_energy = " in printed
+    assert (out / HISTORY).read_bytes() == before[out / HISTORY]
+    assert (out / NORMS_FILE).read_bytes() == before[out / NORMS_FILE]

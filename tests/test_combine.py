@@ -1,0 +1,106 @@
+"""``warpwalk combine`` on hand-written sweep directories: the variant grid, the swing-ankle mean rule,
+the written controller (loads, walks), and one-line errors for missing or repeated cells."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from test_export import assert_one_line_error, run_main
+from warpwalk.combine import SWING_ANKLE, combine
+from warpwalk.controller import default_controller_path, load_controller, load_controller_config
+from warpwalk.errors import UserError
+from warpwalk.objective import OPTIMIZED_CURVES, parameter_names
+from warpwalk.walk import CommandSchedule, run_walks
+
+LEVELS = (0.0, 0.25, 0.5)
+F361, F281 = [3.0, 6.0, 1.0], [2.0, 8.0, 1.0]
+
+
+def knot_offset(speed: float, level: float, weights) -> float:
+    """What the hand-written best files add to every default knot: distinct per cell and weights."""
+    return 0.1 * speed + 0.2 * level + 0.01 * weights[0]
+
+
+def write_sweep(d: Path, ctrl, cells) -> Path:
+    """A sweep directory with config.json and one best file per (speed, level, weights) of ``cells``."""
+    (d / "best").mkdir(parents=True)
+    names = parameter_names(ctrl)
+    runs = []
+    for speed, level, weights in cells:
+        cell = {"name": f"r_L{level}_V{speed}_w{weights[0]}", "speed": speed, "level": level, "weights": weights}
+        values = [ctrl.knot_value[ctrl.curve_names.index(n.split("[")[0]), int(n[:-1].split("[")[1])]
+                  + knot_offset(speed, level, weights) for n in names]  # fmt: skip
+        (d / "best" / f"{cell['name']}.json").write_text(json.dumps({"names": names, "values": values, "cell": cell}))
+        runs.append(cell)
+    (d / "config.json").write_text(json.dumps({"runs": runs}))
+    return d
+
+
+@pytest.fixture(scope="module")
+def ctrl(model):
+    return load_controller(model)
+
+
+@pytest.fixture
+def sweeps(tmp_path, ctrl):
+    """Two sweep dirs: 0.3 m/s at the three levels; 0.7 m/s at the three levels, also with f(2,8,1)."""
+    slow = write_sweep(tmp_path / "slow", ctrl, [(0.3, h, F361) for h in LEVELS])
+    fast = write_sweep(tmp_path / "fast", ctrl, [(0.7, h, w) for h in LEVELS for w in (F361, F281)])
+    return slow, fast
+
+
+def test_combined_controller_grid_and_swing_ankle_rule(model, ctrl, sweeps, tmp_path):
+    out = tmp_path / "combined.toml"
+    summary = combine(sweeps, out)
+    assert summary["variants"] == 6 and summary["speeds"] == [0.3, 0.7] and summary["levels"] == list(LEVELS)
+    assert out.read_text().startswith(default_controller_path().read_text().rstrip("\n"))
+    variants = load_controller_config(out).variant
+    assert [(v.speed, v.level) for v in variants] == [(s, h) for s in (0.3, 0.7) for h in LEVELS]
+    for v in variants:
+        assert set(v.knots) == set(OPTIMIZED_CURVES)
+        for curve, values in v.knots.items():
+            i = ctrl.curve_names.index(curve)
+            default = ctrl.knot_value[i, : ctrl.knot_count[i]]
+            if curve == SWING_ANKLE:  # mean over the levels >= 0.25 m of this speed
+                expected = default + np.mean([knot_offset(v.speed, h, F361) for h in (0.25, 0.5)])
+            else:
+                expected = default + knot_offset(v.speed, v.level, F361)
+            np.testing.assert_allclose(values, expected, rtol=0, atol=1e-15)
+
+
+def test_combined_controller_loads_and_walks(model, sweeps, tmp_path, capsys):
+    out = tmp_path / "combined.toml"
+    code, printed, _ = run_main(capsys, "combine", *sweeps, "--out", out, "--weights", "3,6,1")
+    assert code == 0 and printed.startswith(f"wrote {out}: 6 variants")
+    combined = load_controller(model, out)
+    assert combined.arrays.variant_count == 6 and combined.arrays.variant_value.shape[0] == 6
+    res = run_walks(model, combined, duration=1.0, commands=CommandSchedule.make(speed=0.5))
+    assert not res.metrics["failed"][0] and not res.metrics["fell"][0]
+
+
+def test_missing_cell_is_named_and_nothing_written(sweeps, tmp_path):
+    slow, fast = sweeps
+    (fast / "best" / "r_L0.25_V0.7_w3.0.json").unlink()
+    out = tmp_path / "combined.toml"
+    with pytest.raises(UserError, match=r"no best file for \(0.7 m/s, 0.25 m\)$"):
+        combine([slow, fast], out)
+    (slow / "best" / "r_L0.0_V0.3_w3.0.json").unlink()
+    with pytest.raises(UserError, match=r"no best file for \(0.3 m/s, 0 m\), \(0.7 m/s, 0.25 m\)$"):
+        combine([slow, fast], out)
+    assert not out.exists()
+
+
+def test_repeated_cells_and_bad_arguments(sweeps, tmp_path, capsys):
+    slow, _ = sweeps
+    out = tmp_path / "c.toml"
+    assert_one_line_error(capsys, "(0.3 m/s, 0 m) twice", "combine", slow, slow, "--out", out)
+    assert_one_line_error(capsys, "must end in .toml", "combine", slow, "--out", tmp_path / "c.txt")
+    assert_one_line_error(capsys, "no run with weights 1,1,1", "combine", slow, "--out", out, "--weights", "1,1,1")
+    assert_one_line_error(capsys, "--weights: expected three numbers", "combine", slow, "--out", out, "--weights", "3")
+    assert_one_line_error(capsys, "not a sweep directory", "combine", tmp_path, "--out", out)
+    combine([slow], out)
+    assert_one_line_error(capsys, "already has [[variant]] tables", "combine", slow, "--out", out, "--base", out)

@@ -1,0 +1,188 @@
+"""PNG plots (warpwalk.plots): pixel size, the plotted series against the walk metrics and the sweep
+history, atomic writes and one-line errors for bad paths and directories."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from test_sweep import TOY
+from warpwalk.controller import load_controller, load_controller_config
+from warpwalk.errors import UserError
+from warpwalk.liquid import LiquidSchedule
+from warpwalk.plots import DPI, SWEEP_COLUMNS, SWEEP_PANEL, WALK_SIZE, plot_sweep, plot_walk, twist_angle
+from warpwalk.sweep import HISTORY, run_sweep
+from warpwalk.walk import CommandSchedule, WalkResult, run_walks
+
+DURATION = 4.0  # s: 2 s warm-up + a 2 s metric window (about 3 steps)
+FPS = 30.0
+
+
+def png_shape(path: Path) -> tuple[int, int]:
+    """(height, width) [px] of a PNG read back from disk."""
+    return matplotlib.image.imread(path).shape[:2]
+
+
+def expected_shape(size_inches) -> tuple[int, int]:
+    return round(size_inches[1] * DPI), round(size_inches[0] * DPI)
+
+
+def assert_user_error_no_file(call, target: Path, needle: str) -> None:
+    """``call()`` raises a one-line UserError containing ``needle`` and leaves nothing at or beside ``target``."""
+    parent = target.parent if target.parent.is_dir() else None
+    before = sorted(parent.iterdir()) if parent else None
+    with pytest.raises(UserError) as e:
+        call()
+    assert needle in str(e.value) and "\n" not in str(e.value)
+    assert not target.exists() and (parent is None or sorted(parent.iterdir()) == before)
+
+
+@pytest.fixture(scope="module")
+def walk(model):
+    ctrl = load_controller(model)
+    res = run_walks(model, ctrl, duration=DURATION, commands=CommandSchedule.make(speed=0.7),
+                    liquid=LiquidSchedule.make(level=0.5), fps=FPS)  # fmt: skip
+    assert not res.metrics["fell"][0]
+    return res
+
+
+@pytest.fixture(scope="module")
+def walk_plot(model, walk, tmp_path_factory):
+    path = tmp_path_factory.mktemp("walk") / "walk.png"
+    return path, plot_walk(model, walk, path)
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "toy.toml").write_text(TOY)
+    run_sweep(d / "toy.toml", d / "out", workers=1, progress=False)
+    return d / "out"
+
+
+# --- walk ----------------------------------------------------------------------------------------
+
+
+def test_walk_png_has_the_fixed_pixel_size(walk_plot):
+    path, _ = walk_plot
+    assert path.stat().st_size > 10_000 and png_shape(path) == expected_shape(WALK_SIZE)
+
+
+def test_walk_speeds_reproduce_the_mean_speed_metric(walk, walk_plot):
+    _, d = walk_plot
+    m, s = walk.metrics, walk.series
+    dt = np.diff(s["window_time"][:, 0])  # metric time in each sample interval (0 in the warm-up)
+    # the per-sample means telescope back to distance / window_time: equal up to rounding
+    for key in ("sample_speed", "desired_speed"):
+        assert np.isnan(d[key][1:][dt == 0]).all()
+        mean = np.nansum(d[key][1:] * dt) / dt.sum()
+        assert mean == pytest.approx(m["mean_speed" if key == "sample_speed" else "desired_speed"][0], rel=1e-12)
+    # The instantaneous COM speed (forward kinematics at the frames) integrated by the trapezoid
+    # rule over the metric window, against the kernel's every-step integral. Euler-Maclaurin: the
+    # mean's error is ~ h^2/12 |v'(b) - v'(a)| / T <= (1/30 s)^2/12 * 8 m/s^2 / 2 s = 3e-4 m/s
+    # (|v'| < 4 m/s^2 at the frames of this walk); the window starts within one 0.5 ms step of a
+    # frame: |v| dt / T < 2e-4 m/s. The pelvis instead of the COM is off by 2e-3 m/s.
+    warmup = load_controller_config().warmup
+    t = d["time"]
+    w = t >= warmup - 1e-9
+    mean = np.trapezoid(d["com_speed"][w], t[w]) / (t[w][-1] - t[w][0])
+    assert abs(mean - m["mean_speed"][0]) < 1e-3
+
+
+def test_walk_series_are_the_result_series(model, walk, walk_plot):
+    _, d = walk_plot
+    s, f = walk.series, walk.frames
+    for key, series_key in (("delta", "delta"), ("drag", "drag_force"), ("buoyancy", "buoyancy")):
+        np.testing.assert_array_equal(d[key], s[series_key][:, 0])
+    np.testing.assert_array_equal(d["sample_time"], s["time"])
+    np.testing.assert_array_equal(d["curve"], walk.metrics["curve_sagittal"][0])
+    assert d["curve_phase"][[0, -1]].tolist() == [0.0, 1.0] and len(d["curve"]) == 10
+    assert d["buoyancy"][-1] > 0 and d["drag"][-1] > 0  # waist-deep liquid
+    np.testing.assert_array_equal(d["level"], 0.5)
+    qs = model.body_q_start.numpy()
+    knees = [qs[model.body_index(b)] for b in ("lLowerLeg", "rLowerLeg")]
+    np.testing.assert_array_equal(d["knee_actual"], f["q"][:, 0, knees])
+    # target and actual in the same convention: the PD (soft under the stance load) keeps the mean
+    # error ~0.13 rad; a flipped sign or a wrong axis would be off by about the 1 rad knee swing
+    assert np.nanmean(np.abs(d["knee_target"] - d["knee_actual"])) < 0.25
+    # a hip target is shown exactly while that hip swings (frame 0 precedes the first target)
+    swing = np.stack([f["stance"][:, 0] == 1, f["stance"][:, 0] == 0], 1)
+    np.testing.assert_array_equal(np.isfinite(d["hip_target"][1:]), swing[1:])
+    assert np.isfinite(d["hip_actual"]).all()
+    assert len(d["stick_frames"]) == 10 and d["stick_frames"][[0, -1]].tolist() == [0, len(f["time"]) - 1]
+
+
+def test_twist_angle_of_hinge_rotations():
+    a = np.array([-3.0, -1.0, 0.0, 0.5, 3.1])
+    quat = np.stack([np.cos(a / 2), np.sin(a / 2), 0 * a, 0 * a], 1)  # about x by a
+    np.testing.assert_allclose(twist_angle(quat, np.array([1.0, 0, 0])), a, atol=1e-15)
+    np.testing.assert_allclose(twist_angle(-quat, np.array([1.0, 0, 0])), a, atol=1e-15)  # same rotation
+    assert np.isnan(twist_angle(np.zeros(4), np.array([1.0, 0, 0])))
+
+
+def test_walk_bad_path_or_no_frames_is_a_user_error(model, walk, tmp_path):
+    missing = tmp_path / "no" / "walk.png"
+    assert_user_error_no_file(lambda: plot_walk(model, walk, missing), missing, "does not exist")
+    wrong = tmp_path / "walk.jpg"
+    assert_user_error_no_file(lambda: plot_walk(model, walk, wrong), wrong, "must end in .png")
+    bare = WalkResult(metrics=walk.metrics, series=walk.series)
+    target = tmp_path / "walk.png"
+    assert_user_error_no_file(lambda: plot_walk(model, bare, target), target, "fps")
+
+
+# --- sweep ---------------------------------------------------------------------------------------
+
+
+def history_by_run(sweep: Path) -> dict[str, list[dict]]:
+    lines = [json.loads(ln) for ln in (sweep / HISTORY).read_text().splitlines()]
+    return {name: [ln for ln in lines if ln["name"] == name] for name in dict.fromkeys(ln["name"] for ln in lines)}
+
+
+def test_sweep_plot_data_is_the_history_and_the_best_files(sweep):
+    d = plot_sweep(sweep)
+    path = sweep / "plots.png"
+    rows = math.ceil((2 + len(d["metrics"])) / SWEEP_COLUMNS)
+    assert png_shape(path) == expected_shape((SWEEP_PANEL[0] * SWEEP_COLUMNS, SWEEP_PANEL[1] * rows))
+    runs = history_by_run(sweep)
+    assert d["runs"] == list(runs) and len(runs) == 2 and sorted(d["metrics"]) == ["distance", "first"]
+    for name, lines in runs.items():
+        assert d["generation"][name].tolist() == [ln["generation"] for ln in lines] == list(range(1, 11))
+        assert d["best"][name].tolist() == [ln["best"] for ln in lines]
+        for key, series in d["metrics"].items():
+            expected = [ln["metrics"].get(key, math.nan) for ln in lines]
+            np.testing.assert_array_equal(series[name], np.array(expected, dtype=float))
+        best = json.loads((sweep / "best" / f"{name}.json").read_text())
+        assert d["parameter_names"] == best["names"] and d["parameters"][name].tolist() == best["values"]
+
+
+def test_sweep_plot_skips_an_unfinished_history_line(sweep, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(sweep, copy)
+    with open(copy / HISTORY, "a") as fh:
+        fh.write('{"run": 0, "name": "t_L0.0')  # a sweep killed mid-append
+    d, ref = plot_sweep(copy, tmp_path / "sweep.png"), plot_sweep(sweep, tmp_path / "ref.png")
+    assert {r: v.tolist() for r, v in d["best"].items()} == {r: v.tolist() for r, v in ref["best"].items()}
+    assert png_shape(tmp_path / "sweep.png") == png_shape(tmp_path / "ref.png")
+
+
+def test_sweep_bad_dir_or_path_is_a_user_error(sweep, tmp_path):
+    assert_user_error_no_file(lambda: plot_sweep(tmp_path), tmp_path / "plots.png", "history.jsonl")
+    missing = tmp_path / "no" / "sweep.png"
+    assert_user_error_no_file(lambda: plot_sweep(sweep, missing), missing, "does not exist")
+
+
+def test_failed_write_leaves_no_file(sweep, tmp_path, monkeypatch):
+    def broken(self, fname, **kwargs):
+        Path(fname).write_bytes(b"\x89PNG half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", broken)
+    target = tmp_path / "sweep.png"
+    assert_user_error_no_file(lambda: plot_sweep(sweep, target), target, "No space left on device")

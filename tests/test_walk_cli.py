@@ -1,0 +1,47 @@
+"""``warpwalk walk`` end to end: JSON metrics, USD output, bad input."""
+
+import json
+
+import pytest
+
+from conftest import run_cli
+
+DOCUMENTED_KEYS = {
+    "fell", "failed", "mean_speed", "speed_error", "steps", "unstable_steps", "max_stance_slip_m", "energy",
+    "drag", "delta", "converged", "sim_seconds", "wall_seconds", "realtime_factor",
+}  # fmt: skip
+
+
+def test_walk_json_in_water_writes_usd(tmp_path):
+    usd = tmp_path / "walk.usda"
+    r = run_cli("walk", "--duration", "3", "--level", "0.5", "--speed", "0.5", "--usd", str(usd), "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert DOCUMENTED_KEYS <= s.keys()
+    assert s["sim_seconds"] == pytest.approx(3.0, abs=1e-3) and s["level"] == 0.5 and not s["fell"]
+    assert s["drag"] > 0 and s["steps"] >= 3
+    from pxr import Usd
+
+    stage = Usd.Stage.Open(str(usd))
+    assert stage.GetEndTimeCode() - stage.GetStartTimeCode() == pytest.approx(3.0 * 60, abs=1)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--duration", "-1"], "duration"),
+        (["--speed", "nan"], "speed"),
+        (["--frobnicate"], "unrecognized"),
+        (["--level", "0:0.2,x:0.8"], "level"),
+        (["--liquid", "mercury_soup"], "mercury_soup"),
+        (["--balls", "-2"], "balls"),
+        (["--params", "no/such/file.json"], "no such file"),
+        (["--usd", "out.obj"], "extension"),
+    ],
+)
+def test_bad_walk_input_one_line_exit_2(tmp_path, args, needle):
+    r = run_cli("walk", "--duration", "1", *args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warpwalk: error:") and needle in lines[0], lines
+    assert r.stdout == ""

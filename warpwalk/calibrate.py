@@ -1,0 +1,93 @@
+"""``warpwalk calibrate``: the objective's normalization constants by the seed's procedure (SPEC 7,
+issue 6 item 2), instead of the cheap default ``warpwalk.objective.NORMS``.
+
+The sweep's grid is run again with each study's weights replaced by the single criteria (1,0,0),
+(0,1,0) and (0,0,1): ``DIR/calibration.toml``, run into DIR by the sweep engine (resumable with
+``resume``). Each constant is then the mean, over the runs that optimize its term alone, of that
+term's raw value per second of the evaluation window at the run's best candidate (the objective's
+``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds the three constants, to be pasted into a
+sweep's ``[problem]`` table.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from .errors import UserError
+from .files import atomic_write_text
+from .objective import NORMED
+from .replay import read_sweep_dir
+from .sweep import HISTORY, parse_sweep, run_sweep
+from .tomlconfig import read_toml
+
+UNIT_WEIGHTS = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])  # (alpha, beta, gamma): one term each
+CALIBRATION, NORMS_FILE = "calibration.toml", "norms.toml"
+UNITS = {"energy": "N m", "accel": "rad/s^2", "drag": "N m"}  # of each term per second
+
+
+def calibration_sweep(sweep, generations: int | None, where: str) -> str:
+    """Text of the single-criterion sweep derived from the sweep file ``sweep`` (checked, errors
+    naming ``where``): name + "-calibration", unit weights, ``generations`` if given."""
+    raw = read_toml(sweep)
+    parse_sweep(raw, str(sweep))
+    raw["name"] = f"{raw['name']}-calibration"
+    for study in raw["study"]:
+        study["weights"] = [list(w) for w in UNIT_WEIGHTS]
+    if generations is not None:
+        raw["cma"]["max_generations"] = generations
+    parse_sweep(raw, where)
+    return (f"# Single-criterion runs of {sweep} for warpwalk calibrate: each study's weights replaced by "
+            "(1,0,0), (0,1,0), (0,0,1).\n" + tomli_w.dumps(raw))  # fmt: skip
+
+
+def calibration_norms(out) -> dict:
+    """Norms from the finished calibration in ``out``: "norms" {norm_energy, norm_accel, norm_drag},
+    "runs" {norm: runs averaged}, "penalized" (runs whose best walk missed the speed or balance test)."""
+    runs, best = read_sweep_dir(out)
+    norms, counts = {}, {}
+    for (norm, metric, _), unit in zip(NORMED, UNIT_WEIGHTS):
+        files = [best[r["name"]] for r in runs if r["weights"] == unit and r["name"] in best]
+        if not files:
+            raise UserError(f"{out}: no run optimizing {metric} alone has a best candidate yet")
+        values = [f.metrics.get(f"{metric}_per_s") for f in files]
+        for f, v in zip(files, values):
+            if v is None:
+                raise UserError(f"{f.path}: no metric {metric}_per_s (the objective must record it)")
+        norms[norm], counts[norm] = float(np.mean(values)), len(values)
+        if norms[norm] <= 0:
+            raise UserError(f"{out}: {metric} is 0 in every run optimizing it alone (no liquid?); cannot normalize")
+    penalized = sorted(f.run for f in best.values() if f.metrics.get("f_speed") or f.metrics.get("f_balance"))
+    return {"norms": norms, "runs": counts, "penalized": penalized}
+
+
+def calibrate(sweep, out, *, generations=None, resume=False, workers=None, scheduler=None, progress=True) -> dict:
+    """Run the calibration of the sweep file ``sweep`` into ``out`` and write ``out/norms.toml``; returns
+    ``calibration_norms`` plus the paths ("calibration", "norms_file") and the norms file's "text"."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out}: exists and is not a directory")
+    config = out / CALIBRATION
+    text = calibration_sweep(sweep, generations, str(config))
+    if (out / HISTORY).exists():
+        if not resume:
+            raise UserError(f"{out}: already holds a calibration; pass --resume to continue it or choose another --out")
+        if not config.is_file() or config.read_text() != text:
+            raise UserError(f"{out}: holds another calibration (other --sweep or --generations); resume with the "
+                            "original ones or choose another --out")  # fmt: skip
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(config, text)
+    run_sweep(config, out, resume=resume, workers=workers, scheduler=scheduler, progress=progress)
+    result = calibration_norms(out)
+    lines = [f"# Normalization constants of the objective (SPEC 7), per second of the evaluation window, by warpwalk "
+             f"calibrate: the mean over the single-criterion runs of {config} of each term at the runs' best "
+             f"candidates ({', '.join(f'{m}: {UNITS[m]}' for _, m, _ in NORMED)}).",
+             f"# {len(result['penalized'])} of {sum(result['runs'].values())} runs' best walks missed the speed or "
+             "balance test (more generations give better constants).",
+             "# Paste into a sweep's [problem] table."]  # fmt: skip
+    norms_text = "\n".join(lines) + "\n" + tomli_w.dumps(result["norms"])
+    atomic_write_text(out / NORMS_FILE, norms_text)
+    return {**result, "calibration": str(config), "norms_file": str(out / NORMS_FILE), "text": norms_text}

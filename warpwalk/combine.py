@@ -1,0 +1,107 @@
+"""``warpwalk combine``: the combined controller of the state combiner (SPEC 6.11, issue 6 item 8).
+
+From the best files of sweep runs with the chosen weights (default f(3,6,1), the seed's), one
+``[[variant]]`` table per (desired speed, liquid level) holds the decoded knots of the curves the
+objective optimizes (``warpwalk.objective.OPTIMIZED_CURVES``), at the base controller's knot
+phases. The variants must form a full grid speeds x levels. The seed's two rules:
+
+- the swing ankle (``SWING_Ankle.x``) of every level is the mean of its knots over the levels
+  >= SWING_ANKLE_LEVEL (per speed), applied here (each level keeps its own if there are none);
+- the last key of the pelvis-torso trajectory follows theta_d = 0.4623 h - 0.0156 [rad]: applied
+  by the kernels from the base's ``[combiner]`` table whenever variants exist, so not written here.
+
+The output is the base controller file's text followed by the variant tables, written atomically
+after it has been loaded back as a controller.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from .controller import Controller, build_controller, default_controller_path, load_controller, load_controller_config
+from .errors import UserError
+from .files import atomic_path
+from .model import load_character
+from .objective import OPTIMIZED_CURVES
+from .replay import read_sweep_dir
+
+DEFAULT_WEIGHTS = (3.0, 6.0, 1.0)
+SWING_ANKLE_LEVEL = 0.25  # m: the swing ankle is the mean of the levels at or above this
+SWING_ANKLE = "SWING_Ankle.x"
+
+
+def _best_by_cell(dirs, weights) -> tuple[dict, set]:
+    """Best files of the runs with ``weights`` by (speed, level), and every (speed, level) of those runs."""
+    found, planned = {}, set()
+    for d in dirs:
+        runs, best = read_sweep_dir(d)
+        for cell in runs:
+            if [float(w) for w in cell["weights"]] != list(weights):
+                continue
+            key = (float(cell["speed"]), float(cell["level"]))
+            planned.add(key)
+            if cell["name"] not in best:
+                continue
+            f = best[cell["name"]]
+            if key in found:
+                raise UserError(f"({key[0]:g} m/s, {key[1]:g} m) twice: {found[key].path} and {f.path}; "
+                                "combine one run per speed and level")  # fmt: skip
+            found[key] = f
+    return found, planned
+
+
+def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> list[dict]:
+    """The [[variant]] tables (speed [m/s], level [m], knots {curve: values}) of the runs with
+    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``."""
+    found, planned = _best_by_cell(dirs, tuple(float(w) for w in weights))
+    if not planned:
+        raise UserError(f"no run with weights {_weights(weights)} in {', '.join(map(str, dirs))}")
+    speeds, levels = sorted({s for s, _ in planned}), sorted({h for _, h in planned})
+    missing = [(s, h) for s in speeds for h in levels if (s, h) not in found]
+    if missing:
+        raise UserError(f"the combined controller needs every speed x level of {speeds} m/s x {levels} m; no best "
+                        "file for " + ", ".join(f"({s:g} m/s, {h:g} m)" for s, h in missing))  # fmt: skip
+    knots = {key: ctrl.decode(f.names, f.values)[0][0] for key, f in found.items()}
+    ankle = ctrl.curve_names.index(SWING_ANKLE)
+    curves = [(c, ctrl.curve_names.index(c)) for c in OPTIMIZED_CURVES]
+    variants = []
+    for s in speeds:
+        deep = [knots[s, h][ankle] for h in levels if h >= SWING_ANKLE_LEVEL]
+        for h in levels:
+            k = knots[s, h].copy()
+            if deep:
+                k[ankle] = np.mean(deep, axis=0)
+            values = {c: k[i, : ctrl.knot_count[i]].tolist() for c, i in curves}
+            variants.append({"speed": s, "level": h, "knots": values})
+    return variants
+
+
+def _weights(weights) -> str:
+    return ",".join(f"{w:g}" for w in weights)
+
+
+def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
+    """Write the combined controller ``out`` (.toml) from the sweep dirs; returns a summary (out,
+    base, weights, speeds [m/s], levels [m], variants)."""
+    out = Path(out)
+    if out.suffix != ".toml":
+        raise UserError(f"{out}: a controller file's name must end in .toml")
+    base = Path(base) if base else default_controller_path()
+    cfg = load_controller_config(base)
+    if cfg.variant:
+        raise UserError(f"{base}: already has [[variant]] tables; give a base controller without them")
+    model = load_character()
+    variants = combined_variants(dirs, build_controller(model, cfg), weights)
+    header = (f"\n# Combined controller (SPEC 6.11), written by warpwalk combine from {', '.join(map(str, dirs))}: "
+              f"runs f({_weights(weights)}), the optimized curves' knots per (speed, level);\n"
+              f"# {SWING_ANKLE} = its mean over the levels >= {SWING_ANKLE_LEVEL} m at each speed.\n")  # fmt: skip
+    text = base.read_text().rstrip("\n") + "\n" + header + tomli_w.dumps({"variant": variants})
+    with atomic_path(out) as tmp:
+        tmp.write_text(text)
+        load_controller(model, tmp)  # the file must load as a controller
+    speeds, levels = sorted({v["speed"] for v in variants}), sorted({v["level"] for v in variants})
+    return {"out": str(out), "base": str(base), "weights": list(weights), "variants": len(variants), "speeds": speeds,
+            "levels": levels}  # fmt: skip
