@@ -83,6 +83,22 @@ def ipm_step_offset(v: f64, h: f64, g: f64) -> f64:
 
 
 @wp.func
+def drag_tilt_offset(accel: vec3, h: f64, g: f64) -> vec3:
+    """Foot offset from the COM [m] that balances a point mass at height h [m] under gravity g [m/s^2]
+    and a steady horizontal acceleration ``accel`` [m/s^2] (liquid drag per unit mass): the pendulum
+    stands along the tilted vertical (accel, -g), so the foot goes h accel / g along ``accel``
+    (liquid-aware IPM, warpwalk's addition to SPEC 6.7)."""
+    return accel * (h / g)
+
+
+@wp.func
+def apparent_gravity(g: f64, lift: f64, mass: f64) -> f64:
+    """Gravity felt by a body of ``mass`` [kg] with buoyancy ``lift`` [N]: g - lift / mass [m/s^2], floored
+    at 0.2 g so the IPM formula stays defined when the character (nearly) floats."""
+    return wp.max(g - lift / mass, f64(0.2) * g)
+
+
+@wp.func
 def swing_blend(phase: f64, start: vec3, target: vec3) -> vec3:
     """Swing-foot interpolation P_f = (1 - s) p_init + s p_target with s = 1 - (1 - phi)^2.
 

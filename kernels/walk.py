@@ -19,8 +19,10 @@ gets -T_j); ``tau`` projects it on the joint's rotation axes.
 import warp as wp
 
 from .controller import (
+    apparent_gravity,
     catmull_rom,
     combiner_weights,
+    drag_tilt_offset,
     frame_rotation,
     heading_of,
     ipm_step_offset,
@@ -193,9 +195,8 @@ def swing_ankle_target(
     g = w.g_eff
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
-    # an inverted pendulum under gravity and a steady horizontal drag a balances about the tilted
-    # vertical (a, -g): its foot goes h a / g further along a (behind the COM for a forward walk)
-    tilt = wp.quat_rotate_inv(w.char_rot, w.drag_accel) * (h / g)
+    # steady drag tilts the pendulum's vertical: the foot goes behind the IPM point for a forward walk
+    tilt = drag_tilt_offset(wp.quat_rotate_inv(w.char_rot, w.drag_accel), h, g)
     sz = param(ctrl, w.cid, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(ctrl, w.cid, P_IPM_SHORTENING)
     sz = wp.clamp(sz + tilt[2] + cs.delta[w.cid], -lim, lim)
     sx = param(ctrl, w.cid, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g) + tilt[0]
@@ -615,7 +616,7 @@ def make_walker(
     f = f + (vec3(drag[0], ZERO, drag[2]) - f) * rate
     cs.fluid_force[cid] = f
     w.drag_accel = f / mass
-    w.g_eff = wp.max(wp.length(model.gravity) - lift / mass, f64(0.2) * wp.length(model.gravity))
+    w.g_eff = apparent_gravity(wp.length(model.gravity), lift, mass)
     return set_stance(ctrl, cs, data, w, cs.stance[cid])
 
 

@@ -10,7 +10,7 @@ from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
 from warpwalk.kernels import controller_probe as P
-from warpwalk.kernels.controller import combiner_weights, ipm_step_offset
+from warpwalk.kernels.controller import apparent_gravity, combiner_weights, drag_tilt_offset, ipm_step_offset
 from warpwalk.kernels.walk_types import CommandArrays
 from warpwalk.launch import launch
 from warpwalk.liquid import LiquidSchedule, liquid_arrays
@@ -247,6 +247,25 @@ def test_ipm_step_offset_conserves_pendulum_energy(v, h):
     d = float(ipm_step_offset(f64(v), f64(h), f64(G)))
     assert 0.5 * v * v + G * h == pytest.approx(G * np.hypot(h, d), rel=1e-12)
     assert float(ipm_step_offset(f64(-v), f64(h), f64(G))) == pytest.approx(-d)
+
+
+@pytest.mark.parametrize("a", [(0.0, 0.0, -0.9), (0.3, 0.0, -0.5), (-0.2, 0.0, 0.4)])
+def test_drag_tilt_offset_balances_the_pendulum(a):
+    # point mass at height h over the foot, gravity and a horizontal acceleration a (drag / m):
+    # with the foot at the offset, the moment of (m a - m g y) about the foot vanishes
+    h, m = 0.9, 70.0
+    foot = np.array(drag_tilt_offset(wp.vec3d(*a), f64(h), f64(G)))
+    r = np.array([0.0, h, 0.0]) - foot  # COM relative to the foot
+    force = m * (np.array(a) + [0.0, -G, 0.0])
+    np.testing.assert_allclose(np.cross(r, force), 0.0, atol=1e-12)
+    assert foot[1] == 0.0 and (np.dot(foot, a) > 0 or not any(a))  # along the drag: behind a forward walker
+
+
+def test_apparent_gravity_is_weight_minus_buoyancy_per_mass():
+    m = 70.0
+    assert float(apparent_gravity(f64(G), f64(0.0), f64(m))) == G
+    assert float(apparent_gravity(f64(G), f64(223.0), f64(m))) == pytest.approx(G - 223.0 / m, rel=1e-15)
+    assert float(apparent_gravity(f64(G), f64(m * G), f64(m))) == pytest.approx(0.2 * G)  # floating: floored
 
 
 def test_combiner_weights():

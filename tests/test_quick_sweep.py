@@ -1,0 +1,66 @@
+"""End to end on the real objective: ``warpwalk optimize`` with configs/sweeps/quick.toml, a kill -9
+in the middle of a generation and ``--resume``, and the best parameters replayed with ``warpwalk walk``."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import run_cli
+from warpwalk.sweep import CHECKPOINT, HISTORY, read_checkpoint
+
+QUICK = Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "quick.toml"
+
+
+def outputs(out: Path) -> dict[str, bytes]:
+    """History and best-parameter files (the deterministic outputs), as bytes."""
+    return {p.relative_to(out).as_posix(): p.read_bytes() for p in [out / HISTORY, *sorted((out / "best").glob("*.json"))]}
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("quick") / "out"
+    r = run_cli("optimize", "--sweep", str(QUICK), "--out", str(out), "--json", timeout=1200)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_quick_sweep_improves_over_generations(quick):
+    lines = [json.loads(x) for x in (quick / HISTORY).read_text().splitlines()]
+    for run in {x["run"] for x in lines}:
+        best = [x["best"] for x in lines if x["run"] == run]
+        assert len(best) == 6 and best[-1] < best[0], best
+
+
+def test_kill_9_mid_generation_and_resume_gives_the_same_result(quick, tmp_path):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "warpwalk", "optimize", "--sweep", str(QUICK), "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 900
+    while proc.poll() is None and time.monotonic() < deadline:
+        if (out / CHECKPOINT).exists() and read_checkpoint(out)["generation"] >= 2:
+            time.sleep(1.0)  # into the next generation's walks
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.05)
+    assert proc.wait() == -signal.SIGKILL, "the sweep ended before it could be killed"
+    assert read_checkpoint(out)["generation"] < 6
+    r = run_cli("optimize", "--sweep", str(QUICK), "--out", str(out), "--resume", timeout=1200)
+    assert r.returncode == 0, r.stderr
+    assert outputs(out) == outputs(quick)
+
+
+def test_best_parameters_replay_without_falling(quick):
+    for best in sorted((quick / "best").glob("*.json")):
+        r = run_cli("walk", "--params", str(best), "--json")
+        assert r.returncode == 0, r.stderr
+        s = json.loads(r.stdout)
+        stored = json.loads(best.read_text())
+        assert not s["fell"] and not s["failed"], best.name
+        assert s["level"] == stored["cell"]["level"] and s["desired_speed"] == pytest.approx(stored["cell"]["speed"])
+        assert s["mean_speed"] == pytest.approx(stored["metrics"]["mean_speed"], abs=1e-12)  # the same walk
