@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 
@@ -20,6 +21,8 @@ from test_usd import make_recording, rotate
 from warpwalk.usd_export import export_usd
 
 if importlib.util.find_spec("bpy") is None:
+    if os.environ.get("WARPWALK_REQUIRE_DCC"):  # set by .ci/run: there the import test must run
+        raise ImportError("WARPWALK_REQUIRE_DCC is set but bpy is not installed (pip install -e '.[dcc]')")
     pytest.skip("Blender import needs bpy (the 'dcc' extra: bpy 4.2 on Python 3.11)", allow_module_level=True)
 
 # Blender imports a Y-up stage rotated +90 degrees about x: (x, y, z)_usd -> (x, -z, y)_blender (checked empirically)

@@ -1,0 +1,111 @@
+"""The SPEC 7 objective: parameter decoding, each term on hand-computed numbers, the penalties, and
+the kernel's metric accumulation against a numpy re-computation from one step's data."""
+
+import numpy as np
+import pytest
+import warp as wp
+
+import warpwalk as ww
+from warpwalk import objective as O
+from warpwalk import walk as W
+from warpwalk.balls import NO_BALLS, ball_arrays
+from warpwalk.controller import load_controller
+from warpwalk.kernels import walk as K
+from warpwalk.kernels.walk_types import CommandArrays
+from warpwalk.launch import launch
+from warpwalk.liquid import LiquidSchedule, liquid_arrays
+from warpwalk.schedule import schedule_arrays
+from warpwalk.state import State, make_data
+
+
+@pytest.fixture(scope="module")
+def ctrl(model):
+    return load_controller(model)
+
+
+def test_decode_round_trip(ctrl):
+    space = O.space({"duration": 6.0, "warmup": 2.0}, {})
+    names, x0 = space["names"], space["x0"]
+    assert len(names) == len(set(names)) == len(x0) and all("[" in n for n in names)
+    knots, params = ctrl.decode(names, x0)
+    np.testing.assert_array_equal(knots[0], ctrl.knot_value)  # x0 = the file's knots (within the bounds)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(space["lower"], space["upper"], (3, len(names)))
+    knots, _ = ctrl.decode(names, x)
+    for j, name in enumerate(names):  # every entry lands in its curve's knot
+        curve, k = name[:-1].split("[")
+        np.testing.assert_array_equal(knots[:, ctrl.curve_names.index(curve), int(k)], x[:, j])
+
+
+def metrics(**kw):
+    base = dict(energy=[260.0], accel=[320.0], drag=[80.0], mean_delta=[0.0], speed_error=[0.0],
+                unstable_steps=[0], fell=[False])  # fmt: skip
+    return {k: np.array(v) for k, v in {**base, **kw}.items()}
+
+
+NORMS = {"norm_energy": 130.0, "norm_accel": 160.0, "norm_drag": 40.0}
+
+
+def test_objective_terms_by_hand():
+    # window 2 s: every term is 1 per second of its norm: f_energ = 260 / (130 x 2) = 1, etc.
+    t = O.objective_terms(metrics(), (3.0, 6.0, 1.0), NORMS, 2.0)
+    assert (t["f_energ"][0], t["f_acc"][0], t["f_drag"][0]) == (1.0, 1.0, 1.0)
+    assert t["fitness"][0] == 3.0 + 6.0 + 1.0
+    t = O.objective_terms(metrics(energy=[520.0], drag=[40.0]), (2.0, 8.0, 1.0), NORMS, 2.0)
+    assert t["fitness"][0] == pytest.approx(2 * 2.0 + 8 * 1.0 + 1 * 0.5)
+
+
+def test_penalties():
+    w = (3.0, 6.0, 1.0)
+    f = lambda **kw: O.objective_terms(metrics(**kw), w, NORMS, 2.0)["fitness"][0]  # noqa: E731
+    assert f(mean_delta=[0.09]) == pytest.approx(10.0 * 1.1)  # (1 + 0.1 |Delta| / 0.09)
+    assert f(mean_delta=[-0.045]) == pytest.approx(10.0 * 1.05)
+    assert f(mean_delta=[0.5]) == pytest.approx(10.0 * 1.1)  # |Delta| is bounded by 0.09
+    assert f(speed_error=[0.0099]) == pytest.approx(10.0)
+    assert f(speed_error=[0.0101]) == pytest.approx(10.0 + 1e10)
+    assert f(unstable_steps=[1]) == pytest.approx(10.0 + 1e15)
+    assert f(fell=[True], speed_error=[1.0]) == pytest.approx(10.0 + 1e10 + 1e15)
+
+
+def test_metrics_accumulate_what_the_step_computed(model, ctrl):
+    """One controlled step in 0.6 m of water (limbs swinging) with the warm-up off: energy = sum |tau| dt, accel =
+    0.75 sum |qdd| dt (no desired part in the first control steps), drag = sum over joints of the
+    moment of the subtree's drag about the joint, recomputed with liquid_wrench."""
+    cmds = [W.CommandSchedule.make(speed=0.7)]
+    liquid = LiquidSchedule.make(level=0.6)
+    q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
+    qd0[0, 6:] += np.random.default_rng(1).normal(0.0, 1.5, model.nv - 6)  # limbs swinging through the water
+    state, data = State(model, q0, qd0), make_data(model, 1)
+    arrays = ctrl.candidates()
+    arrays.warmup = 0.0
+    cs, cd, met = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1), W._metrics(1)
+    args = [model.arrays, liquid_arrays([liquid]), ball_arrays([NO_BALLS], [0.7]), arrays,
+            schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, met, 1]  # fmt: skip
+    launch(K.simulate_walk, 1, args)
+    dt = model.timestep
+    tau, qdd = data.tau.numpy()[0, 6:], data.qdd.numpy()[0, 6:]
+    assert met.energy.numpy()[0] == pytest.approx(np.abs(tau).sum() * dt, rel=1e-12)
+    assert met.accel.numpy()[0] == pytest.approx(0.75 * np.abs(qdd).sum() * dt, rel=1e-12)
+
+    force, torque, _, _ = ww.liquid_wrench(model, q0, qd0, 0.6, 1000.0, 1.0)  # per body, about its CoM
+    fk = ww.forward_kinematics(model, q0)
+    pos, quat = fk["pos"][0], fk["quat"][0]
+    parent, anchor = model.body_parent.numpy(), model.body_anchor_parent.numpy()
+
+    def rotate(qw, v):
+        w, u = qw[0], qw[1:]
+        t = 2 * np.cross(u, v)
+        return v + w * t + np.cross(u, t)
+
+    children = {i: [j for j in range(model.nb) if parent[j] == i] for i in range(model.nb)}
+
+    def subtree(i):
+        return [i] + [k for c in children[i] for k in subtree(c)]
+
+    expected = 0.0
+    for i in range(1, model.nb):
+        a = pos[parent[i]] + rotate(quat[parent[i]], anchor[i])  # joint position, world
+        m = sum(torque[0, k] + np.cross(pos[k] - a, force[0, k]) for k in subtree(i))
+        expected += np.linalg.norm(m)
+    assert expected > 1.0  # the legs move through the water
+    assert met.drag.numpy()[0] == pytest.approx(expected * dt, rel=1e-9)
