@@ -29,31 +29,41 @@ def eval_ground_contacts(cid: int, model: ModelArrays, state: StateArrays, data:
     """Add ground contact forces of candidate ``cid`` to data.body_fext (spatial, about o).
 
     Reads the kinematics in ``data``; updates state.contact_disp and
-    state.contact_slide; writes data.contact_normal_force [N].
+    state.contact_slide; writes data.contact_normal_force [N]. Bodies whose
+    bounding sphere is above the ground skip their points; the others test
+    each point's height in the body frame before computing its motion.
     """
     up = vec3(ZERO, f64(1.0), ZERO)
     dt = model.timestep
-    for j in range(model.contact_body.shape[0]):
-        b = model.contact_body[j]
-        center = data.body_pos[cid, b] + wp.quat_rotate(data.body_rot[cid, b], model.contact_pos[j])
-        p = center - model.contact_radius[j] * up
-        depth = -p[1]
-        u = vec3(ZERO, ZERO, ZERO)
-        fn = ZERO
-        if depth > ZERO:
-            v = point_velocity(data.body_twist[cid, b], p - origin)
-            fn = wp.max(model.contact_kn * depth - model.contact_cn * v[1], ZERO)
-            vt = vec3(v[0], ZERO, v[2])
-            u = state.contact_disp[cid, j] + vt * dt
-            ft = -model.contact_kt * u - model.contact_ct * vt
-            cone = model.contact_mu[j] * fn
-            mag = wp.length(ft)
-            if mag > cone:
-                ft = ft * (cone / mag)
-                u_slid = -(ft + model.contact_ct * vt) / model.contact_kt
-                weight = wp.min(ONE, fn / model.contact_slide_load)
-                state.contact_slide[cid, j] = state.contact_slide[cid, j] + weight * wp.length(u_slid - u)
-                u = u_slid
-            data.body_fext[cid, b] = data.body_fext[cid, b] + force_at_point(p - origin, ft + fn * up)
-        state.contact_disp[cid, j] = u
-        data.contact_normal_force[cid, j] = fn
+    for b in range(model.body_parent.shape[0]):
+        j = model.body_contact_start[b]
+        j_end = j + model.body_contact_count[b]
+        pos = data.body_pos[cid, b]
+        rot = data.body_rot[cid, b]
+        near = pos[1] < model.body_bound_radius[b]
+        up_b = up
+        if near:
+            up_b = wp.quat_rotate_inv(rot, up)
+        while j < j_end:
+            u = vec3(ZERO, ZERO, ZERO)
+            fn = ZERO
+            if near and pos[1] + wp.dot(up_b, model.contact_pos[j]) < model.contact_radius[j]:
+                p = pos + wp.quat_rotate(rot, model.contact_pos[j]) - model.contact_radius[j] * up
+                depth = -p[1]
+                v = point_velocity(data.body_twist[cid, b], p - origin)
+                fn = wp.max(model.contact_kn * depth - model.contact_cn * v[1], ZERO)
+                vt = vec3(v[0], ZERO, v[2])
+                u = state.contact_disp[cid, j] + vt * dt
+                ft = -model.contact_kt * u - model.contact_ct * vt
+                cone = model.contact_mu[j] * fn
+                mag = wp.length(ft)
+                if mag > cone:
+                    ft = ft * (cone / mag)
+                    u_slid = -(ft + model.contact_ct * vt) / model.contact_kt
+                    weight = wp.min(ONE, fn / model.contact_slide_load)
+                    state.contact_slide[cid, j] = state.contact_slide[cid, j] + weight * wp.length(u_slid - u)
+                    u = u_slid
+                data.body_fext[cid, b] = data.body_fext[cid, b] + force_at_point(p - origin, ft + fn * up)
+            state.contact_disp[cid, j] = u
+            data.contact_normal_force[cid, j] = fn
+            j += 1

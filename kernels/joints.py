@@ -16,7 +16,7 @@ world at the rest pose, so the rest relative orientation is the identity.
 
 import warp as wp
 
-from .spatial import ONE, ZERO, f64, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
+from .spatial import HALF, ONE, PI, ZERO, f64, mat33, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
 
@@ -51,25 +51,16 @@ def joint_rotation(jtype: int, q: wp.array2d(dtype=f64), cid: int, qs: int, axis
 
 
 @wp.func
-def joint_dof_axis(jtype: int, k: int, rot_parent: quat, rot_child: quat, axis0: vec3, axis1: vec3) -> vec3:
-    """World rotation axis of DOF k of a BALL, HINGE or UNIVERSAL joint."""
+def joint_dof_axis(jtype: int, k: int, rot_parent: quat, rot_child: mat33, axis0: vec3, axis1: vec3) -> vec3:
+    """World rotation axis of DOF k of a BALL, HINGE or UNIVERSAL joint (``rot_child``: the child's
+    world rotation matrix). Only the first axis of a universal joint is fixed in the parent."""
     if jtype == JOINT_BALL:
-        e = vec3(ZERO, ZERO, ZERO)
-        e[k] = ONE
-        return wp.quat_rotate(rot_child, e)
+        return vec3(rot_child[0, k], rot_child[1, k], rot_child[2, k])
     if jtype == JOINT_HINGE:
-        return wp.quat_rotate(rot_child, axis0)
+        return rot_child * axis0
     if k == 0:
         return wp.quat_rotate(rot_parent, axis0)
-    return wp.quat_rotate(rot_child, axis1)
-
-
-@wp.func
-def joint_dof_moves_with_parent(jtype: int, k: int) -> bool:
-    """True if DOF k's axis is fixed in a frame moving with the parent's twist
-    (the first axis of a universal joint); otherwise it is fixed in the child.
-    Sets the velocity-product term c = sum_k V_frame(k) x S_k qd_k."""
-    return jtype == JOINT_UNIVERSAL and k == 0
+    return rot_child * axis1
 
 
 @wp.func
@@ -158,6 +149,17 @@ def joint_limit_forces(
     """
     if jtype == JOINT_BALL:
         r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
+        # every angle of the decomposition is at most the rotation angle 2 acos(|w|): below the
+        # smallest distance from 0 to a limit, no limit is reached and the torques are zero
+        margin = wp.min(-dof_limit_lower[ds], dof_limit_upper[ds])
+        for k in range(1, 3):
+            margin = wp.min(margin, wp.min(-dof_limit_lower[ds + k], dof_limit_upper[ds + k]))
+        if margin >= PI:
+            return
+        if margin > ZERO:
+            c = wp.cos(HALF * margin)
+            if r[3] * r[3] > c * c * wp.length_sq(r):
+                return
         ang = ball_swing_twist_angles(r, axis0, axis1)
         w = vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2])
         a1 = wp.cross(axis0, axis1)
@@ -195,14 +197,23 @@ def joint_pd_forces(
     tau: wp.array2d(dtype=f64),
 ):
     """Add joint-space PD torques tau = kp (q_target - q) - kd qd (BALL: rotation-vector error
-    in the child frame). ``tid``/``pid`` index the per-candidate target and gain rows. FREE: none."""
+    in the child frame). ``tid``/``pid`` index the per-candidate target and gain rows. FREE: none.
+    A joint whose gains are all zero is skipped."""
+    n = joint_dof_count(jtype)
+    if jtype == JOINT_FREE:
+        return
+    gains = ZERO
+    for k in range(n):
+        gains = gains + wp.abs(dof_kp[pid, ds + k]) + wp.abs(dof_kd[pid, ds + k])
+    if gains == ZERO:
+        return
     if jtype == JOINT_BALL:
         r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
         rt = quat_from_wxyz(q_target[tid, qs], q_target[tid, qs + 1], q_target[tid, qs + 2], q_target[tid, qs + 3])
         e = quat_rotvec(wp.quat_inverse(r) * rt)
         for k in range(3):
             tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * e[k] - dof_kd[pid, ds + k] * qd[cid, ds + k]
-    elif jtype != JOINT_FREE:
-        for k in range(joint_dof_count(jtype)):
+    else:
+        for k in range(n):
             err = q_target[tid, qs + k] - q[cid, qs + k]
             tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * err - dof_kd[pid, ds + k] * qd[cid, ds + k]

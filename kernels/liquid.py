@@ -6,22 +6,25 @@ character. Liquid parameters are piecewise-linear schedules in time, one
 per candidate or shared (index cid % rows).
 
 - Drag, per surface element below the level: v = v_o + w x r at the element
-  centroid, A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v|,
-  applied at the centroid. An element that the surface crosses contributes
-  the immersed fraction of its vertical extent (linear in the level), so the
-  force changes continuously with the level.
+  centroid, A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v|
+  = -1/2 rho C_d mu A max(0, n . v) v, applied at the centroid. An element
+  that the surface crosses contributes the immersed fraction of its vertical
+  extent (linear in the level), so the force changes continuously with the
+  level. Each body sums its elements in its own frame, where they are
+  constants (body_drag_sum), skipping element groups above the level.
 - Buoyancy, per shape: F = rho g V_immersed upward at the centre of buoyancy.
   Sphere: exact spherical cap. Capsule: the cylinder and the two hemispheres
   cut into slabs along the axis; each slab's immersed volume is exact for a
   cylinder slab at any tilt (closed-form integral of the circular-segment
   area), its centroid is taken in the slab's mid-plane. Box: voxel centres
-  below the level, as in the seed paper. Fully dry or fully wet shapes take a
-  closed-form shortcut; with no liquid (level <= 0) nothing is computed.
+  below the level, as in the seed paper, counted per column of the grid.
+  Fully dry or fully wet shapes (and capsule slabs) take a closed-form
+  shortcut; with no liquid (level <= 0) nothing is computed.
 """
 
 import warp as wp
 
-from .spatial import HALF, ONE, ZERO, f64, force_at_point, point_velocity, spvec, vec3
+from .spatial import HALF, ONE, PI, ZERO, f64, force_at_point, point_velocity, spatial_vector, spvec, vec3
 from .types import DataArrays, ModelArrays
 
 wp.set_module_options({"enable_backward": False})
@@ -30,19 +33,7 @@ SHAPE_SPHERE = wp.constant(0)
 SHAPE_CAPSULE = wp.constant(1)
 SHAPE_BOX = wp.constant(2)
 
-PI = wp.constant(f64(3.141592653589793))
 vec4 = wp.vec4d
-
-
-@wp.func
-def element_drag_force(velocity: vec3, normal: vec3, area: f64, density: f64, viscosity: f64, cd: f64) -> vec3:
-    """Drag on one surface element [N]: F = -1/2 rho |v|^2 A max(0, n.v_hat) C_d mu v_hat (SPEC section 5)."""
-    speed = wp.length(velocity)
-    if speed <= ZERO:
-        return vec3(ZERO, ZERO, ZERO)
-    vhat = velocity / speed
-    an = area * wp.max(ZERO, wp.dot(normal, vhat))
-    return (-HALF * density * speed * speed * an * cd * viscosity) * vhat
 
 
 @wp.func
@@ -154,10 +145,59 @@ def capsule_buoyancy_moments(p1: vec3, p2: vec3, radius: f64, level: f64, slices
             if cap == 1:
                 t = -x
         c = p1 + t * axis
-        vo = slab_immersion(c, axis, rho, thick, level)
-        cc = c + vo[1] * e
-        moments = moments + wp.vec4d(vo[0], vo[0] * cc[0], vo[0] * cc[1], vo[0] * cc[2])
+        reach = HALF * thick * wp.abs(axis[1]) + rho * el  # the slab's vertical half-extent
+        if c[1] + reach <= level:  # wholly immersed: the closed form of slab_immersion there
+            vol = PI * rho * rho * thick
+            moments = moments + wp.vec4d(vol, vol * c[0], vol * c[1], vol * c[2])
+        elif c[1] - reach < level:
+            vo = slab_immersion(c, axis, rho, thick, level)
+            cc = c + vo[1] * e
+            moments = moments + wp.vec4d(vo[0], vo[0] * cc[0], vo[0] * cc[1], vo[0] * cc[2])
     return moments
+
+
+@wp.func
+def box_voxels_below(lo: vec3, hi: vec3, grid: wp.vec3i, up: vec3, depth: f64):
+    """Number of voxel centres of a box's grid (corners lo, hi, body frame) with height up.p < depth
+    [m] (``up``: the world vertical in the body frame), and the sum of those centres [m].
+
+    Along a column of the grid the heights form an arithmetic sequence, so each column's
+    count and sum are closed forms: the same voxels as testing every centre, at the cost
+    of one test per column.
+    """
+    spacing = vec3((hi[0] - lo[0]) / f64(grid[0]), (hi[1] - lo[1]) / f64(grid[1]), (hi[2] - lo[2]) / f64(grid[2]))
+    # columns along the axis k with the most voxels
+    k = 0
+    if grid[1] > grid[k]:
+        k = 1
+    if grid[2] > grid[k]:
+        k = 2
+    a = (k + 1) % 3
+    b = (k + 2) % 3
+    nk = grid[k]
+    step = up[k] * spacing[k]  # height change from one voxel to the next along the column
+    count = int(0)
+    total = vec3(ZERO, ZERO, ZERO)
+    for ia in range(grid[a]):
+        for ib in range(grid[b]):
+            p0 = lo + HALF * spacing
+            p0[a] = p0[a] + f64(ia) * spacing[a]
+            p0[b] = p0[b] + f64(ib) * spacing[b]
+            room = depth - wp.dot(up, p0)  # the column's voxel j is below iff j * step < room
+            first = int(0)
+            last = nk  # voxels first..last-1
+            if step > ZERO:
+                last = int(wp.ceil(wp.clamp(room / step, ZERO, f64(nk))))
+            elif step < ZERO:
+                first = int(wp.floor(wp.clamp(room / step, f64(-1.0), f64(nk)))) + 1
+            elif room <= ZERO:
+                last = 0
+            c = wp.max(last - first, 0)
+            if c > 0:
+                count = count + c
+                total = total + f64(c) * p0
+                total[k] = total[k] + spacing[k] * (f64(c) * f64(first) + f64(c * (c - 1)) * HALF)
+    return count, total
 
 
 @wp.func
@@ -198,14 +238,92 @@ def shape_buoyancy_moments(
         return wp.vec4d(v, v * c[0], v * c[1], v * c[2])
     if c[1] - half_height >= level:
         return wp.vec4d(ZERO, ZERO, ZERO, ZERO)
-    moments = wp.vec4d(ZERO, ZERO, ZERO, ZERO)
-    dv = model.shape_voxel_volume[s]
-    start = model.shape_voxel_start[s]
-    for k in range(model.shape_voxel_count[s]):
-        p = pos + wp.quat_rotate(rot, model.voxel_pos[start + k])
-        if p[1] < level:
-            moments = moments + wp.vec4d(dv, dv * p[0], dv * p[1], dv * p[2])
-    return moments
+    up = wp.quat_rotate_inv(rot, vec3(ZERO, ONE, ZERO))
+    count, total = box_voxels_below(lo, hi, model.shape_voxel_grid[s], up, level - pos[1])
+    if count == 0:
+        return wp.vec4d(ZERO, ZERO, ZERO, ZERO)
+    v = model.shape_voxel_volume[s] * f64(count)
+    c = pos + wp.quat_rotate(rot, total / f64(count))
+    return wp.vec4d(v, v * c[0], v * c[1], v * c[2])
+
+
+@wp.func
+def element_immersion(height: f64, half_size: f64, normal_y: f64, level: f64) -> f64:
+    """Immersed fraction of an element at ``height`` [m] with half-size [m] and world normal y-component
+    ``normal_y``: its vertical half-extent is half_size sqrt(1 - normal_y^2) (see immersed_fraction)."""
+    if height - half_size >= level:
+        return ZERO
+    if height + half_size <= level:
+        return ONE
+    return immersed_fraction(height, half_size * wp.sqrt(wp.max(ZERO, ONE - normal_y * normal_y)), level)
+
+
+@wp.func
+def body_drag_sum(model: ModelArrays, data: DataArrays, cid: int, i: int, origin: vec3, level: f64) -> spvec:
+    """Sum over body ``i``'s immersed elements of A frac max(0, n.v) v applied at each element, as a
+    spatial force about o [m^5/s^2, m^4/s^2]; times -1/2 rho C_d mu it is the body's drag [N m, N].
+
+    In the body frame, with v = v_c + w x r and a = A frac max(0, n.v) per element (n.v = n.v_c + w.(r x n)),
+    the sums are F = S0 v_c + w x S1 and T = S1 x v_c + (tr(S2) 1 - S2) w with S0 = sum a, S1 = sum a r,
+    S2 = sum a r r^T: per element only a few multiply-adds. Element groups wholly above the level are
+    skipped, wholly below it need no immersed fraction.
+    """
+    pos = data.body_pos[cid, i]
+    rot = data.body_rot[cid, i]
+    twist = data.body_twist[cid, i]
+    w = wp.quat_rotate_inv(rot, wp.spatial_top(twist))
+    vc = wp.quat_rotate_inv(rot, point_velocity(twist, pos - origin))
+    up = wp.quat_rotate_inv(rot, vec3(ZERO, ONE, ZERO))
+    depth = level - pos[1]  # of the surface above the CoM
+    vw = spatial_vector(vc, w)  # n.v = (n, r x n) . (v_c, w)
+    s0 = ZERO
+    s1x = ZERO
+    s1y = ZERO
+    s1z = ZERO
+    sxx = ZERO
+    syy = ZERO
+    szz = ZERO
+    sxy = ZERO
+    sxz = ZERO
+    syz = ZERO
+    g = model.body_group_start[i]
+    g_end = g + model.body_group_count[i]
+    while g < g_end:
+        hg = wp.dot(up, model.group_center[g])
+        reach = model.group_reach[g]
+        if hg - reach < depth:
+            wet = hg + reach <= depth
+            e = model.group_elem_start[g]
+            e_end = e + model.group_elem_count[g]
+            while e < e_end:
+                el = model.elements[e]
+                vn = wp.dot(el.line, vw)
+                if vn > ZERO:
+                    r = el.pos
+                    a = el.area * vn
+                    if not wet:
+                        a = a * element_immersion(wp.dot(up, r), el.half_size, wp.dot(up, wp.spatial_top(el.line)), depth)
+                    tx = a * r[0]
+                    ty = a * r[1]
+                    tz = a * r[2]
+                    s0 = s0 + a
+                    s1x = s1x + tx
+                    s1y = s1y + ty
+                    s1z = s1z + tz
+                    sxx = sxx + tx * r[0]
+                    syy = syy + ty * r[1]
+                    szz = szz + tz * r[2]
+                    sxy = sxy + tx * r[1]
+                    sxz = sxz + tx * r[2]
+                    syz = syz + ty * r[2]
+                e += 1
+        g += 1
+    s1 = vec3(s1x, s1y, s1z)
+    force = s0 * vc + wp.cross(w, s1)
+    s2w = vec3(sxx * w[0] + sxy * w[1] + sxz * w[2], sxy * w[0] + syy * w[1] + syz * w[2], sxz * w[0] + syz * w[1] + szz * w[2])
+    torque = wp.cross(s1, vc) + (sxx + syy + szz) * w - s2w
+    f_world = wp.quat_rotate(rot, force)
+    return spatial_vector(wp.quat_rotate(rot, torque) + wp.cross(pos - origin, f_world), f_world)
 
 
 @wp.func
@@ -231,23 +349,8 @@ def eval_liquid_forces(cid: int, model: ModelArrays, data: DataArrays, origin: v
             centre = vec3(m[1], m[2], m[3]) / m[0]
             w = force_at_point(centre - origin, (density * m[0]) * g)
             data.body_buoyancy[cid, b] = data.body_buoyancy[cid, b] + w
+    k = -HALF * density * liquid[2] * liquid[3]  # element drag: k A frac max(0, n.v) v
     for i in range(nb):
-        pos = data.body_pos[cid, i]
-        if pos[1] - model.body_bound_radius[i] >= level:
-            continue
-        rot = data.body_rot[cid, i]
-        twist = data.body_twist[cid, i]
-        w = spvec()
-        start = model.body_elem_start[i]
-        for k in range(model.body_elem_count[i]):
-            e = start + k
-            p = pos + wp.quat_rotate(rot, model.elem_pos[e])
-            n = wp.quat_rotate(rot, model.elem_normal[e])
-            frac = immersed_fraction(p[1], model.elem_half_size[e] * wp.sqrt(wp.max(ZERO, ONE - n[1] * n[1])), level)
-            if frac > ZERO:
-                v = point_velocity(twist, p - origin)
-                f = frac * element_drag_force(v, n, model.elem_area[e], density, liquid[2], liquid[3])
-                w = w + force_at_point(p - origin, f)
-        data.body_drag[cid, i] = w
-    for i in range(nb):
+        if data.body_pos[cid, i][1] - model.body_bound_radius[i] < level:
+            data.body_drag[cid, i] = k * body_drag_sum(model, data, cid, i, origin, level)
         data.body_fext[cid, i] = data.body_fext[cid, i] + data.body_drag[cid, i] + data.body_buoyancy[cid, i]

@@ -24,6 +24,7 @@ spmat = wp.spatial_matrixd
 ZERO = wp.constant(f64(0.0))
 ONE = wp.constant(f64(1.0))
 HALF = wp.constant(f64(0.5))
+PI = wp.constant(f64(3.141592653589793))
 
 
 @wp.func
@@ -46,27 +47,54 @@ def spatial_matrix_from_blocks(a: mat33, b: mat33, c: mat33, d: mat33) -> spmat:
 
 
 @wp.func
-def spatial_inertia(mass: f64, inertia_com: mat33, com: vec3) -> spmat:
-    """Spatial inertia about o [kg, kg m, kg m^2].
-
-    mass [kg]; inertia_com: rotational inertia about the CoM in world axes
-    [kg m^2]; com: CoM position relative to o [m].
-    I_o = [[Ic + m cx cx^T, m cx], [m cx^T, m 1]] with cx = skew(com).
-    """
-    cx = wp.skew(com)
-    mcx = mass * cx
-    return spatial_matrix_from_blocks(
-        inertia_com - mcx * cx, mcx, wp.transpose(mcx), wp.diag(vec3(mass, mass, mass))
-    )
+def spatial_matrix_blocks(m: spmat):
+    """The four 3x3 blocks (a, b, c, d) of m = [[a, b], [c, d]]."""
+    a = mat33()
+    b = mat33()
+    c = mat33()
+    d = mat33()
+    for i in range(3):
+        for j in range(3):
+            a[i, j] = m[i, j]
+            b[i, j] = m[i, j + 3]
+            c[i, j] = m[i + 3, j]
+            d[i, j] = m[i + 3, j + 3]
+    return a, b, c, d
 
 
 @wp.func
-def outer6(a: spvec, b: spvec) -> spmat:
-    """Outer product a b^T of two 6-vectors."""
-    m = spmat()
+def spatial_inertia(mass: f64, principal: vec3, rot: mat33, com: vec3) -> spmat:
+    """Spatial inertia about o [kg, kg m, kg m^2] of a rigid body.
+
+    mass [kg]; principal: principal inertia about the CoM [kg m^2] along the
+    columns of ``rot`` (body axes in world axes); com: CoM position relative to o [m].
+    I_o = [[Ic + m (|c|^2 1 - c c^T), m cx], [-m cx, m 1]] with Ic = rot diag(principal) rot^T, cx = skew(com).
+    """
+    pr = wp.cw_mul(vec3(rot[0, 0], rot[0, 1], rot[0, 2]), principal)  # rows of rot diag(principal)
+    ps = wp.cw_mul(vec3(rot[1, 0], rot[1, 1], rot[1, 2]), principal)
+    pt = wp.cw_mul(vec3(rot[2, 0], rot[2, 1], rot[2, 2]), principal)
+    r1 = vec3(rot[1, 0], rot[1, 1], rot[1, 2])
+    r2 = vec3(rot[2, 0], rot[2, 1], rot[2, 2])
+    mc = mass * com
+    cc = wp.dot(mc, com)
+    xy = wp.dot(pr, r1) - mc[0] * com[1]
+    xz = wp.dot(pr, r2) - mc[0] * com[2]
+    yz = wp.dot(ps, r2) - mc[1] * com[2]
+    ic = mat33(
+        wp.dot(pr, vec3(rot[0, 0], rot[0, 1], rot[0, 2])) + cc - mc[0] * com[0], xy, xz,
+        xy, wp.dot(ps, r1) + cc - mc[1] * com[1], yz,
+        xz, yz, wp.dot(pt, r2) + cc - mc[2] * com[2],
+    )  # fmt: skip
+    mcx = mass * wp.skew(com)
+    return spatial_matrix_from_blocks(ic, mcx, -mcx, wp.diag(vec3(mass, mass, mass)))
+
+
+@wp.func
+def sub_outer6(m: spmat, a: spvec, b: spvec) -> spmat:
+    """m - a b^T for 6-vectors a, b."""
     for i in range(6):
         for j in range(6):
-            m[i, j] = a[i] * b[j]
+            m[i, j] = m[i, j] - a[i] * b[j]
     return m
 
 
@@ -113,24 +141,28 @@ def quat_rotvec(q: quat) -> vec3:
 
 
 @wp.func
-def spd_inverse(a: spmat, n: int) -> spmat:
-    """Inverse of the symmetric positive-definite top-left n x n block of ``a`` (n <= 6).
-
-    Gauss-Jordan elimination without pivoting (stable for SPD matrices); the
-    rest of the returned matrix is zero.
-    """
-    inv = spmat()
-    for i in range(n):
-        inv[i, i] = ONE
-    for k in range(n):
-        p = ONE / a[k, k]
-        for j in range(n):
-            a[k, j] = a[k, j] * p
-            inv[k, j] = inv[k, j] * p
-        for i in range(n):
-            if i != k:
-                f = a[i, k]
-                for j in range(n):
-                    a[i, j] = a[i, j] - f * a[k, j]
-                    inv[i, j] = inv[i, j] - f * inv[k, j]
-    return inv
+def spd_solve6(a: spmat, b: spvec) -> spvec:
+    """x with a x = b for a symmetric positive-definite 6x6 ``a`` (LDL^T factorization, no pivoting)."""
+    low = spmat()
+    d = spvec()
+    for j in range(6):
+        dj = a[j, j]
+        for k in range(j):
+            dj = dj - low[j, k] * low[j, k] * d[k]
+        d[j] = dj
+        for i in range(j + 1, 6):
+            t = a[i, j]
+            for k in range(j):
+                t = t - low[i, k] * low[j, k] * d[k]
+            low[i, j] = t / dj
+    x = b
+    for i in range(6):
+        for k in range(i):
+            x[i] = x[i] - low[i, k] * x[k]
+    for i in range(6):
+        x[i] = x[i] / d[i]
+    for ii in range(6):
+        i = 5 - ii
+        for k in range(i + 1, 6):
+            x[i] = x[i] - low[k, i] * x[k]
+    return x

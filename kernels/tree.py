@@ -3,27 +3,39 @@
 Each function handles one candidate ``cid`` and walks the bodies in the
 depth-first order of the model, so one Warp thread owns one candidate and
 never touches another's rows. Spatial quantities are world-aligned about the
-reference point o = the root body's origin (see spatial.py).
+reference point o = the root body's origin (see spatial.py). Body 0 is the
+root and the only body with a FREE joint.
 
-- eval_kinematics: body poses, twists, velocity-product terms c, spatial
-  inertias and motion subspaces S (Featherstone ch. 3-4).
+- eval_kinematics: body poses, twists, velocity-product terms c and motion
+  subspaces S (Featherstone ch. 3-4).
 - eval_rnea: recursive Newton-Euler inverse dynamics (RBDA Table 5.1).
 - eval_crba: composite-rigid-body joint-space mass matrix (RBDA Table 6.2).
-- eval_aba: articulated-body forward dynamics (RBDA Table 7.1).
+- eval_aba: articulated-body forward dynamics (RBDA Table 7.1), specialized per
+  joint type: a ball joint is solved in world axes about its anchor (its three
+  axes span every rotation there, so U D^-1 U^T needs only the 3x3 rotational
+  articulated inertia about the anchor), hinges and universal joints with
+  their 1 or 2 axes, and the free root by one 6x6 solve of I^A a = f.
 
 Gravity enters as a fictitious base acceleration a_0 = -g.
 """
 
 import warp as wp
 
-from .joints import (
-    JOINT_FREE,
-    joint_dof_axis,
-    joint_dof_count,
-    joint_dof_moves_with_parent,
-    joint_rotation,
+from .joints import JOINT_BALL, JOINT_FREE, JOINT_UNIVERSAL, joint_dof_axis, joint_dof_count, joint_rotation
+from .spatial import (
+    ONE,
+    ZERO,
+    f64,
+    spatial_inertia,
+    spatial_matrix_blocks,
+    spatial_matrix_from_blocks,
+    spatial_vector,
+    spd_solve6,
+    spmat,
+    spvec,
+    sub_outer6,
+    vec3,
 )
-from .spatial import ONE, ZERO, f64, outer6, quat, spatial_inertia, spatial_vector, spd_inverse, spmat, spvec, vec3
 from .types import DataArrays, ModelArrays
 
 wp.set_module_options({"enable_backward": False})
@@ -35,8 +47,8 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
 
     Writes data.body_rot (world orientation), body_pos (world CoM [m]),
     body_twist (w [rad/s], v_o [m/s]), body_bias (velocity-product
-    acceleration c = sum_k V_frame(k) x S_k qd_k), body_inertia_o (spatial
-    inertia about o) and dof_motion (motion subspace columns S).
+    acceleration c = sum_k V_frame(k) x S_k qd_k) and dof_motion (motion
+    subspace columns S).
     """
     nb = model.body_parent.shape[0]
     origin = vec3(q[cid, 0], q[cid, 1], q[cid, 2])
@@ -45,57 +57,50 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
         qs = model.body_q_start[i]
         ds = model.body_qd_start[i]
         p = model.body_parent[i]
-        ax0 = model.body_axis0[i]
-        ax1 = model.body_axis1[i]
-        rloc = joint_rotation(jt, q, cid, qs, ax0, ax1)
-        rot = rloc
-        rot_p = quat(ZERO, ZERO, ZERO, ONE)
-        twist_p = spvec()
+        rot = joint_rotation(jt, q, cid, qs, model.body_axis0[i], model.body_axis1[i])
         pos = origin
-        anchor = origin
-        if p >= 0:
-            rot_p = data.body_rot[cid, p]
-            twist_p = data.body_twist[cid, p]
-            rot = rot_p * rloc
-            anchor = data.body_pos[cid, p] + wp.quat_rotate(rot_p, model.body_anchor_parent[i])
-            pos = anchor - wp.quat_rotate(rot, model.body_anchor_child[i])
-        twist = twist_p
+        twist = spvec()
         bias = spvec()
         if jt == JOINT_FREE:
             # columns: 3 world translations, then 3 body-frame rotations about the origin (= o)
-            ang = spvec()
-            for k in range(6):
-                s = spvec()
-                if k < 3:
-                    s[3 + k] = ONE
-                else:
-                    e = vec3(ZERO, ZERO, ZERO)
-                    e[k - 3] = ONE
-                    s = spatial_vector(wp.quat_rotate(rot, e), vec3(ZERO, ZERO, ZERO))
-                    ang = ang + s * qd[cid, ds + k]
-                data.dof_motion[cid, ds + k] = s
-                twist = twist + s * qd[cid, ds + k]
-            bias = wp.spatial_cross(twist, ang)
+            rm = wp.quat_to_matrix(rot)
+            for k in range(3):
+                e = vec3(ZERO, ZERO, ZERO)
+                e[k] = ONE
+                data.dof_motion[cid, ds + k] = spatial_vector(vec3(ZERO, ZERO, ZERO), e)
+                data.dof_motion[cid, ds + 3 + k] = spatial_vector(vec3(rm[0, k], rm[1, k], rm[2, k]), vec3(ZERO, ZERO, ZERO))
+            w = rm * vec3(qd[cid, ds + 3], qd[cid, ds + 4], qd[cid, ds + 5])
+            twist = spatial_vector(w, vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2]))
+            bias = wp.spatial_cross(twist, spatial_vector(w, vec3(ZERO, ZERO, ZERO)))
         else:
-            n = joint_dof_count(jt)
-            for k in range(n):
-                axis = joint_dof_axis(jt, k, rot_p, rot, ax0, ax1)
-                s = spatial_vector(axis, wp.cross(anchor - origin, axis))
+            rot_p = data.body_rot[cid, p]
+            rot = rot_p * rot
+            rm = wp.quat_to_matrix(rot)
+            anchor = data.body_pos[cid, p] + wp.quat_rotate(rot_p, model.body_anchor_parent[i])
+            pos = anchor - rm * model.body_anchor_child[i]
+            r = anchor - origin
+            vj = spvec()  # joint velocity sum_k S_k qd_k
+            for k in range(joint_dof_count(jt)):
+                axis = joint_dof_axis(jt, k, rot_p, rm, model.body_axis0[i], model.body_axis1[i])
+                s = spatial_vector(axis, wp.cross(r, axis))
                 data.dof_motion[cid, ds + k] = s
-                twist = twist + s * qd[cid, ds + k]
-            for k in range(n):
-                vs = data.dof_motion[cid, ds + k] * qd[cid, ds + k]
-                if joint_dof_moves_with_parent(jt, k):
-                    bias = bias + wp.spatial_cross(twist_p, vs)
-                else:
-                    bias = bias + wp.spatial_cross(twist, vs)
+                vj = vj + s * qd[cid, ds + k]
+            twist = data.body_twist[cid, p] + vj
+            bias = wp.spatial_cross(twist, vj)
+            if jt == JOINT_UNIVERSAL:
+                # its first axis moves with the parent: (V_p - V) x S_0 qd_0 = (S_0 qd_0) x (S_1 qd_1)
+                bias = bias + wp.spatial_cross(data.dof_motion[cid, ds] * qd[cid, ds], data.dof_motion[cid, ds + 1] * qd[cid, ds + 1])
         data.body_rot[cid, i] = rot
         data.body_pos[cid, i] = pos
         data.body_twist[cid, i] = twist
         data.body_bias[cid, i] = bias
-        rm = wp.quat_to_matrix(rot)
-        inertia_world = rm * wp.diag(model.body_inertia[i]) * wp.transpose(rm)
-        data.body_inertia_o[cid, i] = spatial_inertia(model.body_mass[i], inertia_world, pos - origin)
+
+
+@wp.func
+def body_inertia(model: ModelArrays, data: DataArrays, cid: int, i: int, origin: vec3) -> spmat:
+    """Spatial inertia of body ``i`` about o (needs eval_kinematics first)."""
+    rm = wp.quat_to_matrix(data.body_rot[cid, i])
+    return spatial_inertia(model.body_mass[i], model.body_inertia[i], rm, data.body_pos[cid, i] - origin)
 
 
 @wp.func
@@ -112,6 +117,7 @@ def eval_rnea(cid: int, model: ModelArrays, qdd: wp.array2d(dtype=f64), data: Da
     """
     nb = model.body_parent.shape[0]
     a0 = gravity_base_acceleration(model.gravity)
+    origin = data.body_pos[cid, 0]
     for i in range(nb):
         p = model.body_parent[i]
         a = a0
@@ -122,7 +128,7 @@ def eval_rnea(cid: int, model: ModelArrays, qdd: wp.array2d(dtype=f64), data: Da
         for k in range(joint_dof_count(model.body_jtype[i])):
             a = a + data.dof_motion[cid, ds + k] * qdd[cid, ds + k]
         data.body_acc[cid, i] = a
-        inertia = data.body_inertia_o[cid, i]
+        inertia = body_inertia(model, data, cid, i, origin)
         v = data.body_twist[cid, i]
         data.body_force[cid, i] = inertia * a + wp.spatial_cross_dual(v, inertia * v) - data.body_fext[cid, i]
     for ii in range(nb):
@@ -140,8 +146,9 @@ def eval_rnea(cid: int, model: ModelArrays, qdd: wp.array2d(dtype=f64), data: Da
 def eval_crba(cid: int, model: ModelArrays, data: DataArrays, mass_out: wp.array3d(dtype=f64)):
     """Joint-space mass matrix M(q) by composite rigid bodies (needs eval_kinematics first)."""
     nb = model.body_parent.shape[0]
+    origin = data.body_pos[cid, 0]
     for i in range(nb):
-        data.body_composite[cid, i] = data.body_inertia_o[cid, i]
+        data.body_composite[cid, i] = body_inertia(model, data, cid, i, origin)
     for ii in range(nb):
         i = nb - 1 - ii
         p = model.body_parent[i]
@@ -162,63 +169,122 @@ def eval_crba(cid: int, model: ModelArrays, data: DataArrays, mass_out: wp.array
 
 
 @wp.func
+def ball_articulate(ia: spmat, pa: spvec, r: vec3, tau_w: vec3, data: DataArrays, cid: int, ds: int):
+    """Ball-joint step of the ABA reverse pass in world axes about the anchor r (relative to o).
+
+    With T = [1; [r]x] (rotations about the anchor) and U = I^A T: J = T^T I^A T,
+    W = U J^-1, y = J^-1 (tau_w - T^T p^A); stores W (columns) in data.dof_aba_w
+    and y in data.dof_aba_y, and returns I^a = I^A - W U^T and p^A + W u (the
+    caller adds I^a c). ``tau_w``: the joint torque in world axes [N m].
+    """
+    a, b, c, d = spatial_matrix_blocks(ia)
+    rx = wp.skew(r)
+    tp = a - rx * c  # T^T I^A = [tp, tq]
+    tq = b - rx * d
+    jinv = wp.inverse(tp + tq * rx)
+    u = tau_w - (wp.spatial_top(pa) - wp.cross(r, wp.spatial_bottom(pa)))
+    y = jinv * u
+    wt = wp.transpose(tp) * jinv
+    wb = wp.transpose(tq) * jinv
+    for k in range(3):
+        data.dof_aba_w[cid, ds + k] = spatial_vector(vec3(wt[0, k], wt[1, k], wt[2, k]), vec3(wb[0, k], wb[1, k], wb[2, k]))
+        data.dof_aba_y[cid, ds + k] = y[k]
+    ia_new = spatial_matrix_from_blocks(a - wt * tp, b - wt * tq, c - wb * tp, d - wb * tq)
+    return ia_new, pa + spatial_vector(wt * u, wb * u)
+
+
+@wp.func
+def axes_articulate(ia: spmat, pa: spvec, tau: wp.array2d(dtype=f64), data: DataArrays, cid: int, ds: int, n: int):
+    """Hinge (n = 1) or universal (n = 2) step of the ABA reverse pass with the joint's axes S.
+
+    U = I^A S, D = S^T U, g = tau - S^T p^A; stores W = U D^-1 in data.dof_aba_w
+    and y = D^-1 g in data.dof_aba_y; returns I^A - W U^T and p^A + W g.
+    """
+    s0 = data.dof_motion[cid, ds]
+    u0 = ia * s0
+    g0 = tau[cid, ds] - wp.dot(s0, pa)
+    d00 = wp.dot(s0, u0)
+    if n == 1:
+        w0 = u0 / d00
+        data.dof_aba_w[cid, ds] = w0
+        data.dof_aba_y[cid, ds] = g0 / d00
+        return sub_outer6(ia, w0, u0), pa + w0 * g0
+    s1 = data.dof_motion[cid, ds + 1]
+    u1 = ia * s1
+    g1 = tau[cid, ds + 1] - wp.dot(s1, pa)
+    d01 = wp.dot(s0, u1)
+    d11 = wp.dot(s1, u1)
+    det = d00 * d11 - d01 * d01
+    i00 = d11 / det
+    i01 = -d01 / det
+    i11 = d00 / det
+    w0 = u0 * i00 + u1 * i01
+    w1 = u0 * i01 + u1 * i11
+    data.dof_aba_w[cid, ds] = w0
+    data.dof_aba_w[cid, ds + 1] = w1
+    data.dof_aba_y[cid, ds] = i00 * g0 + i01 * g1
+    data.dof_aba_y[cid, ds + 1] = i01 * g0 + i11 * g1
+    return sub_outer6(sub_outer6(ia, w0, u0), w1, u1), pa + w0 * g0 + w1 * g1
+
+
+@wp.func
 def eval_aba(cid: int, model: ModelArrays, tau: wp.array2d(dtype=f64), data: DataArrays, qdd_out: wp.array2d(dtype=f64)):
     """Forward dynamics qdd = M^-1 (tau - C + J^T f_ext) by the articulated-body algorithm.
 
     Needs eval_kinematics first; data.body_fext holds the external forces.
+    Per DOF, data.dof_aba_w holds W = U D^-1 and data.dof_aba_y y = D^-1 u (for
+    ball joints in world axes), so the forward pass is qdd = y - W^T a.
     """
     nb = model.body_parent.shape[0]
+    origin = data.body_pos[cid, 0]
     for i in range(nb):
-        inertia = data.body_inertia_o[cid, i]
+        inertia = body_inertia(model, data, cid, i, origin)
         v = data.body_twist[cid, i]
         data.body_art_inertia[cid, i] = inertia
         data.body_art_bias[cid, i] = wp.spatial_cross_dual(v, inertia * v) - data.body_fext[cid, i]
-    for ii in range(nb):
+    for ii in range(nb - 1):
         i = nb - 1 - ii
         ds = model.body_qd_start[i]
-        n = joint_dof_count(model.body_jtype[i])
+        jt = model.body_jtype[i]
         ia = data.body_art_inertia[cid, i]
         pa = data.body_art_bias[cid, i]
-        d = spmat()
-        for k in range(n):
-            s = data.dof_motion[cid, ds + k]
-            uk = ia * s
-            data.dof_u_force[cid, ds + k] = uk
-            data.dof_u[cid, ds + k] = tau[cid, ds + k] - wp.dot(s, pa)
-            for l in range(n):
-                d[l, k] = wp.dot(data.dof_motion[cid, ds + l], uk)
-        dinv = spd_inverse(d, n)
-        data.body_dinv[cid, i] = dinv
+        if jt == JOINT_BALL:
+            rot = data.body_rot[cid, i]
+            r = data.body_pos[cid, i] + wp.quat_rotate(rot, model.body_anchor_child[i]) - origin
+            tau_w = wp.quat_rotate(rot, vec3(tau[cid, ds], tau[cid, ds + 1], tau[cid, ds + 2]))
+            ia, pa = ball_articulate(ia, pa, r, tau_w, data, cid, ds)
+        else:
+            ia, pa = axes_articulate(ia, pa, tau, data, cid, ds, joint_dof_count(jt))
+        # I^A_p += I^a ;  p^A_p += I^a c + U D^-1 u
         p = model.body_parent[i]
-        if p >= 0:
-            # Ia = IA - U D^-1 U^T ;  pa = pA + Ia c + U D^-1 u
-            ia_new = ia
-            pa_new = pa
-            for k in range(n):
-                uk = data.dof_u_force[cid, ds + k]
-                w = spvec()
-                for l in range(n):
-                    w = w + data.dof_u_force[cid, ds + l] * dinv[k, l]
-                    pa_new = pa_new + uk * (dinv[k, l] * data.dof_u[cid, ds + l])
-                ia_new = ia_new - outer6(uk, w)
-            pa_new = pa_new + ia_new * data.body_bias[cid, i]
-            data.body_art_inertia[cid, p] = data.body_art_inertia[cid, p] + ia_new
-            data.body_art_bias[cid, p] = data.body_art_bias[cid, p] + pa_new
-    a0 = gravity_base_acceleration(model.gravity)
-    for i in range(nb):
-        p = model.body_parent[i]
-        a = a0
-        if p >= 0:
-            a = data.body_acc[cid, p]
-        a = a + data.body_bias[cid, i]
+        data.body_art_inertia[cid, p] = data.body_art_inertia[cid, p] + ia
+        data.body_art_bias[cid, p] = data.body_art_bias[cid, p] + pa + ia * data.body_bias[cid, i]
+    # free root: with S^T g = tau, its acceleration solves I^A a = g - p^A; qdd = S^-1 (a - a_0 - c)
+    a_in = gravity_base_acceleration(model.gravity) + data.body_bias[cid, 0]
+    rot = data.body_rot[cid, 0]
+    g = spatial_vector(wp.quat_rotate(rot, vec3(tau[cid, 3], tau[cid, 4], tau[cid, 5])), vec3(tau[cid, 0], tau[cid, 1], tau[cid, 2]))
+    a = spd_solve6(data.body_art_inertia[cid, 0], g - data.body_art_bias[cid, 0])
+    rel = a - a_in
+    w = wp.quat_rotate_inv(rot, wp.spatial_top(rel))
+    for k in range(3):
+        qdd_out[cid, k] = rel[3 + k]
+        qdd_out[cid, 3 + k] = w[k]
+    data.body_acc[cid, 0] = a
+    for i in range(1, nb):
+        a = data.body_acc[cid, model.body_parent[i]] + data.body_bias[cid, i]
         ds = model.body_qd_start[i]
-        n = joint_dof_count(model.body_jtype[i])
-        dinv = data.body_dinv[cid, i]
-        for k in range(n):
-            acc = ZERO
-            for l in range(n):
-                acc = acc + dinv[k, l] * (data.dof_u[cid, ds + l] - wp.dot(data.dof_u_force[cid, ds + l], a))
-            qdd_out[cid, ds + k] = acc
+        jt = model.body_jtype[i]
+        n = joint_dof_count(jt)
+        if jt == JOINT_BALL:
+            x = vec3(ZERO, ZERO, ZERO)  # angular acceleration across the joint, world axes
+            for k in range(3):
+                x[k] = data.dof_aba_y[cid, ds + k] - wp.dot(data.dof_aba_w[cid, ds + k], a)
+            x = wp.quat_rotate_inv(data.body_rot[cid, i], x)
+            for k in range(3):
+                qdd_out[cid, ds + k] = x[k]
+        else:
+            for k in range(n):
+                qdd_out[cid, ds + k] = data.dof_aba_y[cid, ds + k] - wp.dot(data.dof_aba_w[cid, ds + k], a)
         for k in range(n):
             a = a + data.dof_motion[cid, ds + k] * qdd_out[cid, ds + k]
         data.body_acc[cid, i] = a

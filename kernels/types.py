@@ -16,6 +16,16 @@ wp.set_module_options({"enable_backward": False})
 
 
 @wp.struct
+class SurfaceElement:
+    """One surface patch of a shape for liquid drag (body frame)."""
+
+    line: spvec  # (n, r x n): outward unit normal n at the centroid r, as line coordinates [1, m]
+    pos: vec3  # centroid r [m]
+    area: f64  # [m^2]
+    half_size: f64  # half the larger patch edge [m]
+
+
+@wp.struct
 class ModelArrays:
     """Static character data."""
 
@@ -36,6 +46,8 @@ class ModelArrays:
     contact_pos: wp.array(dtype=vec3)  # contact sphere centre, body frame [m] (ncp,)
     contact_radius: wp.array(dtype=f64)  # contact sphere radius [m] (ncp,)
     contact_mu: wp.array(dtype=f64)  # Coulomb friction coefficient (ncp,)
+    body_contact_start: wp.array(dtype=int)  # first contact sphere of each body (contact spheres sorted by body) (nb,)
+    body_contact_count: wp.array(dtype=int)  # contact spheres of each body (nb,)
     contact_kn: f64  # normal stiffness [N/m]
     contact_cn: f64  # normal damping [N s/m]
     contact_kt: f64  # tangential stiffness [N/m]
@@ -46,12 +58,13 @@ class ModelArrays:
     gravity: vec3  # [m/s^2]
     timestep: f64  # [s]
     # liquid model (kernels/liquid.py): surface elements sorted by body, shapes, box voxels
-    elem_pos: wp.array(dtype=vec3)  # element centroid, body frame [m] (ne,)
-    elem_normal: wp.array(dtype=vec3)  # outward unit normal, body frame (ne,)
-    elem_area: wp.array(dtype=f64)  # [m^2] (ne,)
-    elem_half_size: wp.array(dtype=f64)  # half the larger element edge [m] (ne,)
-    body_elem_start: wp.array(dtype=int)  # first element of each body (nb,)
-    body_elem_count: wp.array(dtype=int)  # number of elements of each body (nb,)
+    elements: wp.array(dtype=SurfaceElement)  # surface elements, sorted by body (ne,)
+    body_group_start: wp.array(dtype=int)  # first element group of each body (nb,)
+    body_group_count: wp.array(dtype=int)  # element groups of each body (nb,)
+    group_elem_start: wp.array(dtype=int)  # first element of each group (ng,)
+    group_elem_count: wp.array(dtype=int)  # elements of each group (ng,)
+    group_center: wp.array(dtype=vec3)  # bounding-sphere centre of a group, body frame [m] (ng,)
+    group_reach: wp.array(dtype=f64)  # its radius plus the group's largest element half-size [m] (ng,)
     body_bound_radius: wp.array(dtype=f64)  # radius about the CoM enclosing the body's shapes [m] (nb,)
     shape_body: wp.array(dtype=int)  # (ns,)
     shape_type: wp.array(dtype=int)  # 0 sphere, 1 capsule, 2 box (ns,)
@@ -59,10 +72,8 @@ class ModelArrays:
     shape_b: wp.array(dtype=vec3)  # capsule p2 / box corner_max, body frame [m] (ns,)
     shape_radius: wp.array(dtype=f64)  # sphere / capsule radius [m] (ns,)
     shape_volume: wp.array(dtype=f64)  # exact volume [m^3] (ns,)
-    shape_voxel_start: wp.array(dtype=int)  # first voxel of a box (ns,)
-    shape_voxel_count: wp.array(dtype=int)  # voxels of a box, 0 otherwise (ns,)
+    shape_voxel_grid: wp.array(dtype=wp.vec3i)  # voxels per axis of a box's buoyancy grid, 0 otherwise (ns,)
     shape_voxel_volume: wp.array(dtype=f64)  # volume of one voxel [m^3] (ns,)
-    voxel_pos: wp.array(dtype=vec3)  # box voxel centres, body frame [m] (nvox,)
     capsule_slices: int  # slabs along a capsule's cylinder for its buoyancy
 
 
@@ -90,14 +101,12 @@ class DataArrays:
     body_pos: wp.array2d(dtype=vec3)  # world CoM position [m] (N, nb)
     body_twist: wp.array2d(dtype=spvec)  # spatial velocity (w, v_o) (N, nb)
     body_bias: wp.array2d(dtype=spvec)  # velocity-product acceleration c (N, nb)
-    body_inertia_o: wp.array2d(dtype=spmat)  # spatial inertia about o (N, nb)
     dof_motion: wp.array2d(dtype=spvec)  # motion subspace columns S (N, nv)
     body_fext: wp.array2d(dtype=spvec)  # external spatial force about o [N m, N] (N, nb)
     body_art_inertia: wp.array2d(dtype=spmat)  # ABA articulated inertia (N, nb)
     body_art_bias: wp.array2d(dtype=spvec)  # ABA articulated bias force (N, nb)
-    dof_u_force: wp.array2d(dtype=spvec)  # ABA U = I^A S (N, nv)
-    body_dinv: wp.array2d(dtype=spmat)  # ABA (S^T I^A S)^-1, top-left block (N, nb)
-    dof_u: wp.array2d(dtype=f64)  # ABA u = tau - S^T p^A (N, nv)
+    dof_aba_w: wp.array2d(dtype=spvec)  # ABA W = U D^-1 (U = I^A S; ball joints: world axes) (N, nv)
+    dof_aba_y: wp.array2d(dtype=f64)  # ABA y = D^-1 (tau - S^T p^A) (ball joints: world axes) (N, nv)
     body_acc: wp.array2d(dtype=spvec)  # spatial acceleration + a_0 (N, nb)
     body_force: wp.array2d(dtype=spvec)  # RNEA body force (N, nb)
     body_composite: wp.array2d(dtype=spmat)  # CRBA composite inertia (N, nb)

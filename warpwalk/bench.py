@@ -1,111 +1,249 @@
 """Throughput benchmark (``warpwalk bench``): warpwalk and MuJoCo side by side, same machine, same run.
 
-Scenario "passive": the Bip released at rest standing on the ground with no
-joint torques (it collapses, so contacts come and go), dt = 5e-4 s. MuJoCo
-runs the exported MJCF with ``mujoco.rollout`` (nthread 2 and 1) from the same
-initial state. Figures are candidate-steps per second; the real-time factor
-is simulated seconds per wall second of each candidate. Compile and warm-up
-time is measured apart and never included.
+Every scenario starts the Bip from its standing pose, dt = model.timestep:
+
+- ``passive``: no joint torques, ground contact (it collapses, so contacts come and go);
+- ``liquid``: the same in 0.5 m of water (per-element drag and buoyancy);
+- ``walk``: the default walking controller (``warpwalk walk`` defaults) in 0.5 m of water:
+  the full step (controller, liquid, contacts, ABA, metrics).
+
+MuJoCo (when installed) runs ``mujoco.rollout`` on the exported MJCF from the same standing
+state, with 2 and 1 threads, without and with its fluid model (inertia-box model, density
+1000 kg/m^3, viscosity 0.001 Pa s; MuJoCo's fluid fills the whole world, it has no surface).
+Every measurement of one batch size N runs the same number of steps, ``duration`` / dt;
+small batches run longer (at least MIN_WORK candidate-steps: by default N < 64) so that they
+can be timed. Figures are candidate-steps per second (wall clock); the real-time factor is
+simulated seconds per wall second of one candidate; ratios are warpwalk over MuJoCo with 2
+threads at equal N (passive over MuJoCo without fluid; liquid and walk over MuJoCo with fluid). Warm-up (kernel
+loading, compiling on a first run) and each call's set-up (initial state, allocation: the
+same call with 0 steps) are timed apart and not included.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import platform
 import time
 
 import numpy as np
+import warp as wp
 
+from .errors import UserError
 from .launch import default_threads
-from .model import load_character
+from .liquid import LiquidSchedule
+from .model import Model, load_character
 from .poses import standing_pose
 from .simulate import simulate
 
-
-def _warpwalk_rate(model, q0, n: int, steps: int) -> float:
-    qb = np.tile(q0, (n, 1))
-    simulate(model, qb, steps=2)  # warm-up: allocations and (cached) kernel load
-    t = time.perf_counter()
-    simulate(model, qb, steps=steps)
-    return n * steps / (time.perf_counter() - t)
-
-
-def _mujoco_rate(model, q0, n: int, steps: int, nthread: int) -> float:
-    import mujoco
-    from mujoco import rollout
-
-    from .mjcf import mjcf_string
-
-    mj = mujoco.MjModel.from_xml_string(mjcf_string(model))
-    datas = [mujoco.MjData(mj) for _ in range(nthread)]
-    d = datas[0]
-    d.qpos[:] = q0
-    mujoco.mj_forward(mj, d)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    x0 = np.zeros(mujoco.mj_stateSize(mj, spec))
-    mujoco.mj_getState(mj, d, x0, spec)
-    chunk = min(steps, 100)
-    x = np.tile(x0, (n, 1))
-    out = np.empty((n, chunk, x0.size))
-    rollout.rollout(mj, datas, x, nstep=2)  # warm-up
-    t = time.perf_counter()
-    done = 0
-    while done < steps:
-        k = min(chunk, steps - done)
-        rollout.rollout(mj, datas, x, nstep=k, state=out[:, :k])
-        x = out[:, k - 1].copy()
-        done += k
-    return n * steps / (time.perf_counter() - t)
+SCENARIOS = ("passive", "liquid", "walk")
+WATER = LiquidSchedule.make(level=0.5)  # m; density 1000 kg/m^3, viscosity ratio 1
+MUJOCO_FLUID = {"density": 1000.0, "viscosity": 0.001}  # kg/m^3, Pa s
+MUJOCO_VARIANTS = (("nofluid", 2), ("nofluid", 1), ("fluid", 2), ("fluid", 1))
+MIN_WORK = 12_800  # candidate-steps at least per measurement (N >= 64 then run exactly ``duration``)
+DEFAULT_CANDIDATES = (1, 16, 64, 256, 1024, 4096)
+RATIO_BASE = {"passive": "mujoco_nofluid_2t", "liquid": "mujoco_fluid_2t", "walk": "mujoco_fluid_2t"}
 
 
-def run_bench(candidates=(1, 16, 256, 1024), duration: float = 0.5, mujoco: bool = True) -> dict:
-    """Measure all scenarios for each batch size; returns a JSON-ready dict."""
+class _Warpwalk:
+    """The three warpwalk scenarios; each call runs ``n`` candidates for ``steps`` steps."""
+
+    def __init__(self, model: Model, threads: int | None):
+        from .controller import load_controller
+
+        self.model = model
+        self.controller = load_controller(model)
+        self.q0 = standing_pose(model)
+        self.threads = threads
+
+    def run(self, scenario: str, n: int, steps: int) -> None:
+        if scenario == "walk":
+            from .walk import CommandSchedule, run_walks
+
+            run_walks(self.model, self.controller, duration=steps * self.model.timestep,
+                      commands=[CommandSchedule()] * n, liquid=WATER, threads=self.threads)  # fmt: skip
+            return
+        liquid = WATER if scenario == "liquid" else LiquidSchedule()
+        simulate(self.model, np.tile(self.q0, (n, 1)), steps=steps, liquid=liquid, threads=self.threads)
+
+
+class _Mujoco:
+    """``mujoco.rollout`` of the exported MJCF from the standing state, with or without fluid."""
+
+    def __init__(self, model: Model, q0: np.ndarray):
+        import mujoco
+
+        from .mjcf import mjcf_string
+
+        self.mujoco = mujoco
+        self.models = {}
+        self.state0 = {}
+        for fluid in ("nofluid", "fluid"):
+            mj = mujoco.MjModel.from_xml_string(mjcf_string(model))
+            if fluid == "fluid":
+                mj.opt.density, mj.opt.viscosity = MUJOCO_FLUID["density"], MUJOCO_FLUID["viscosity"]
+            d = mujoco.MjData(mj)
+            d.qpos[:] = q0
+            mujoco.mj_forward(mj, d)
+            spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+            x0 = np.zeros(mujoco.mj_stateSize(mj, spec))
+            mujoco.mj_getState(mj, d, x0, spec)
+            self.models[fluid], self.state0[fluid] = mj, x0
+
+    def run(self, fluid: str, nthread: int, n: int, steps: int) -> None:
+        from mujoco import rollout
+
+        mj, x0 = self.models[fluid], self.state0[fluid]
+        datas = [self.mujoco.MjData(mj) for _ in range(nthread)]
+        chunk = max(1, min(steps, int(32e6 // (8 * n * x0.size))))  # state output of at most 32 MB
+        out = np.empty((n, chunk, x0.size))
+        x = np.tile(x0, (n, 1))
+        done = 0
+        with rollout.Rollout(nthread=nthread) as r:
+            while done < steps:
+                k = min(chunk, steps - done)
+                r.rollout(mj, datas, x, nstep=k, state=out[:, :k])
+                x = out[:, k - 1].copy()
+                done += k
+
+
+def _timed(fn, *args, repeat: int = 1) -> float:
+    """Shortest wall time [s] of ``repeat`` calls of fn(*args)."""
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn(*args)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _bytes_per_candidate(struct, n: int) -> int:
+    """Bytes of a kernel struct's arrays that have one row per candidate (first dimension n)."""
+    arrays = [a for a in vars(struct).values() if isinstance(a, wp.array) and a.shape[0] == n]
+    return sum(a.capacity for a in arrays) // n
+
+
+def memory_per_candidate(model: Model, controller) -> dict[str, int]:
+    """Bytes of per-candidate arrays: ``simulation`` (state and step scratch) and ``walk`` (plus the
+    controller's state, scratch, metrics and one row of controller parameters, as in a sweep)."""
+    from . import walk
+    from .state import State, make_data
+
+    n = 2
+    state = State(model, np.tile(standing_pose(model), (n, 1)))
+    sim = _bytes_per_candidate(state.arrays, n) + _bytes_per_candidate(make_data(model, n), n)
+    cmds = [walk.CommandSchedule()] * n
+    ctrl = (_bytes_per_candidate(walk._controller_state(model, controller, state, cmds), n)
+            + _bytes_per_candidate(walk._controller_data(model, n), n) + _bytes_per_candidate(walk._metrics(n), n)
+            + controller.knot_phase.nbytes + controller.knot_value.nbytes + controller.params.nbytes)  # fmt: skip
+    return {"simulation": sim, "walk": sim + ctrl}
+
+
+def _cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool = True,
+              threads: int | None = None, repeat: int = 1, min_work: int = MIN_WORK) -> dict:  # fmt: skip
+    """Measure every scenario for each batch size (see the module docstring); returns a JSON-ready dict.
+
+    ``duration``: simulated seconds per measurement [s], run longer where N * steps < ``min_work``
+    candidate-steps; ``threads``: warpwalk launch threads (default: $WARPWALK_THREADS or the CPU count);
+    ``repeat``: each figure is the best of that many runs (on a machine shared with other jobs).
+    """
+    if not candidates or min(candidates) < 1:
+        raise UserError(f"bench: candidates must be >= 1, got {list(candidates)}")
+    if not duration > 0:
+        raise UserError(f"bench: duration must be > 0, got {duration}")
+    if threads is not None and threads < 1:
+        raise UserError(f"bench: threads must be >= 1, got {threads}")
+    if repeat < 1:
+        raise UserError(f"bench: repeat must be >= 1, got {repeat}")
     t0 = time.perf_counter()
     model = load_character()
-    q0 = standing_pose(model)
-    simulate(model, q0, steps=1)
-    warmup = time.perf_counter() - t0
-    dt = model.timestep
-    steps = max(1, int(round(duration / dt)))
-    have_mujoco = False
+    ww = _Warpwalk(model, threads)
+    load_time = time.perf_counter() - t0
+    warmup = {s: _timed(ww.run, s, 2, 2) for s in SCENARIOS}  # kernel loading / first compile
+    mj = None
     if mujoco:
         try:
-            import mujoco as _  # noqa: F401
-
-            have_mujoco = True
+            mj = _Mujoco(model, ww.q0)
         except ImportError:
             pass
+    if mj is not None:
+        for fluid, nthread in MUJOCO_VARIANTS:
+            warmup[f"mujoco_{fluid}_{nthread}t"] = _timed(mj.run, fluid, nthread, 2, 2)
+    dt = model.timestep
+    load0 = os.getloadavg()
     rows = []
     for n in candidates:
-        row = {"candidates": n, "warpwalk_passive": _warpwalk_rate(model, q0, n, steps)}
-        if have_mujoco:
-            row["mujoco_rollout_2t"] = _mujoco_rate(model, q0, n, steps, 2)
-            row["mujoco_rollout_1t"] = _mujoco_rate(model, q0, n, steps, 1)
-            row["ratio_vs_mujoco_2t"] = row["warpwalk_passive"] / row["mujoco_rollout_2t"]
-        row["warpwalk_realtime_factor"] = row["warpwalk_passive"] / n * dt
+        steps = max(1, round(duration / dt), math.ceil(min_work / n))
+        row = {"candidates": n, "steps": steps}
+        for s in SCENARIOS:
+            setup = _timed(ww.run, s, n, 0, repeat=repeat)
+            row[f"warpwalk_{s}"] = n * steps / max(_timed(ww.run, s, n, steps, repeat=repeat) - setup, 1e-9)
+            row[f"setup_{s}_s"] = setup
+        if mj is not None:
+            for fluid, nthread in MUJOCO_VARIANTS:
+                row[f"mujoco_{fluid}_{nthread}t"] = n * steps / _timed(mj.run, fluid, nthread, n, steps, repeat=repeat)
+            for s in SCENARIOS:
+                row[f"ratio_{s}"] = row[f"warpwalk_{s}"] / row[RATIO_BASE[s]]
+        for s in SCENARIOS:
+            row[f"realtime_{s}"] = row[f"warpwalk_{s}"] / n * dt
         rows.append(row)
     return {
-        "scenario": "passive: Bip released standing, no torques, ground contact",
+        "scenarios": {
+            "passive": "Bip released standing, no torques, ground contact",
+            "liquid": "passive in 0.5 m of water",
+            "walk": "default walking controller in 0.5 m of water",
+            "mujoco": f"mujoco.rollout on the exported MJCF, fluid: {MUJOCO_FLUID}" if mj is not None else None,
+        },
         "timestep_s": dt,
-        "simulated_seconds": steps * dt,
-        "threads": default_threads(),
+        "threads": threads or default_threads(),
+        "repeat": repeat,
+        "cpu": _cpu_name(),
         "cpu_count": os.cpu_count(),
-        "warmup_compile_s": warmup,
-        "units": "candidate-steps per second",
+        "load_average_before": load0,
+        "load_average_after": os.getloadavg(),
+        "warp_version": wp.config.version,
+        "mujoco_version": mj.mujoco.__version__ if mj is not None else None,
+        "model_load_s": load_time,
+        "warmup_s": warmup,
+        "memory_per_candidate_bytes": memory_per_candidate(model, ww.controller),
+        "units": "candidate-steps per second (wall clock)",
         "rows": rows,
     }
 
 
 def format_table(result: dict) -> str:
-    """Human-readable table of ``run_bench`` output."""
-    cols = [k for k in result["rows"][0] if k != "candidates"]
-    head = f"{'N':>6} " + " ".join(f"{c:>22}" for c in cols)
+    """Human-readable tables of ``run_bench`` output."""
+    rows = result["rows"]
+    mem = result["memory_per_candidate_bytes"]
     lines = [
-        f"{result['scenario']}; dt {result['timestep_s']} s, {result['simulated_seconds']} s simulated, "
-        f"{result['threads']} threads; warm-up/compile {result['warmup_compile_s']:.1f} s",
-        f"({result['units']}; ratio = warpwalk / MuJoCo rollout with 2 threads)",
-        head,
+        f"warpwalk bench: Bip, dt {result['timestep_s']} s, {result['threads']} warpwalk threads, "
+        f"{result['cpu']} ({result['cpu_count']} CPUs), load average {result['load_average_before'][0]:.2f}, "
+        f"best of {result['repeat']}",
+        "scenarios: " + "; ".join(f"{k}: {v}" for k, v in result["scenarios"].items() if v),
+        "warm-up / compile [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in result["warmup_s"].items()),
+        f"memory per candidate: {mem['simulation'] / 1024:.1f} kB simulation, {mem['walk'] / 1024:.1f} kB walk",
+        "",
+        result["units"],
     ]
-    for r in result["rows"]:
-        lines.append(f"{r['candidates']:>6} " + " ".join(f"{r[c]:>22.3f}" if c.startswith(("ratio", "warpwalk_real"))
-                                                          else f"{r[c]:>22,.0f}" for c in cols))  # fmt: skip
+    rate_cols = [c for c in rows[0] if c.startswith(("warpwalk_", "mujoco_"))]
+    lines.append(f"{'N':>6} {'steps':>6} " + " ".join(f"{c.replace('warpwalk_', 'ww_'):>17}" for c in rate_cols))
+    for r in rows:
+        lines.append(f"{r['candidates']:>6} {r['steps']:>6} " + " ".join(f"{r[c]:>17,.0f}" for c in rate_cols))
+    derived = [c for c in rows[0] if c.startswith(("ratio_", "realtime_"))]
+    lines += ["", "ratio = warpwalk / MuJoCo 2 threads (passive: no fluid; liquid, walk: fluid); "
+              "realtime = simulated s per wall s of one candidate"]  # fmt: skip
+    lines.append(f"{'N':>6} " + " ".join(f"{c:>16}" for c in derived))
+    for r in rows:
+        lines.append(f"{r['candidates']:>6} " + " ".join(f"{r[c]:>16.2f}" for c in derived))
     return "\n".join(lines)

@@ -110,7 +110,8 @@ def _weights(text: str) -> tuple[float, float, float]:
 def _cmd_bench(args) -> int:
     from .bench import format_table, run_bench
 
-    result = run_bench(candidates=args.candidates, duration=args.duration, mujoco=not args.no_mujoco)
+    result = run_bench(candidates=args.candidates, duration=args.duration, mujoco=not args.no_mujoco,
+                       threads=args.threads, repeat=args.repeat)  # fmt: skip
     print(json.dumps(result, indent=2) if args.json else format_table(result))
     return 0
 
@@ -235,13 +236,17 @@ def build_parser() -> argparse.ArgumentParser:
     k.set_defaults(func=_cmd_calibrate)
 
     b = sub.add_parser("bench", help="measure simulation throughput", description=(
-        "Measure candidate-steps per second and real-time factor for batches of N candidates "
-        "(passive simulation with ground contact), and MuJoCo rollout on the exported MJCF side by side "
-        "when mujoco is installed. Compile/warm-up time is reported separately."))  # fmt: skip
-    b.add_argument("--candidates", type=int, nargs="+", metavar="N", default=[1, 16, 256, 1024],
-                   help="batch sizes (default: 1 16 256 1024)")  # fmt: skip
-    b.add_argument("--duration", type=float, default=0.5, metavar="S",
-                   help="simulated seconds per measurement (default: 0.5)")  # fmt: skip
+        "Measure candidate-steps per second and real-time factor for batches of N candidates: passive "
+        "simulation with ground contact, the same in 0.5 m of water, and the default walk in 0.5 m of water; "
+        "and MuJoCo rollout on the exported MJCF (2 and 1 threads, without and with its fluid model) side by "
+        "side when mujoco is installed. Warm-up/compile and set-up time are reported separately."))  # fmt: skip
+    b.add_argument("--candidates", type=int, nargs="+", metavar="N", default=[1, 16, 64, 256, 1024, 4096],
+                   help="batch sizes (default: 1 16 64 256 1024 4096)")  # fmt: skip
+    b.add_argument("--duration", type=float, default=0.1, metavar="S",
+                   help="simulated seconds per measurement (default: 0.1; small batches run longer)")  # fmt: skip
+    b.add_argument("--threads", type=int, metavar="T", help="warpwalk launch threads (default: the CPU count)")
+    b.add_argument("--repeat", type=int, default=1, metavar="K",
+                   help="report the best of K runs of every measurement (default: 1)")  # fmt: skip
     b.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     b.add_argument("--json", action="store_true", help="print the raw figures as JSON")
     b.set_defaults(func=_cmd_bench)

@@ -16,9 +16,9 @@ import numpy as np
 import warp as wp
 
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
-from .kernels.types import ModelArrays
+from .kernels.types import ModelArrays, SurfaceElement
 from .runtime import DEVICE
-from .surface import box_voxels, shape_elements, shape_volume
+from .surface import box_voxel_grid, shape_elements, shape_volume
 
 JOINT_TYPES = {"free": 0, "ball": 1, "hinge": 2, "universal": 3}
 JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}
@@ -61,6 +61,8 @@ class Model:
     contact_pos: wp.array  # contact sphere centre in the body frame [m], vec3 (ncp,)
     contact_radius: wp.array  # contact sphere radius [m] (0 for box points) (ncp,)
     contact_mu: wp.array  # Coulomb friction coefficient (ncp,)
+    body_contact_start: wp.array  # first contact point of each body (points sorted by body), int32 (nb,)
+    body_contact_count: wp.array  # contact points of each body, int32 (nb,)
     gravity: wp.vec3d = field(default=None)  # [m/s^2]
     timestep: float = 0.0  # [s]
     contact_kn: float = 0.0  # normal stiffness [N/m]
@@ -72,12 +74,13 @@ class Model:
     limit_damping: float = 0.0  # [N m s/rad]
     # liquid model (see kernels/types.py ModelArrays for shapes and units)
     elem_body: wp.array = None  # body of each surface element, int32 (ne,)
-    elem_pos: wp.array = None
-    elem_normal: wp.array = None
-    elem_area: wp.array = None
-    elem_half_size: wp.array = None
-    body_elem_start: wp.array = None
-    body_elem_count: wp.array = None
+    elements: wp.array = None  # SurfaceElement records (ne,)
+    body_group_start: wp.array = None
+    body_group_count: wp.array = None
+    group_elem_start: wp.array = None
+    group_elem_count: wp.array = None
+    group_center: wp.array = None
+    group_reach: wp.array = None
     body_bound_radius: wp.array = None
     shape_body: wp.array = None
     shape_type: wp.array = None
@@ -85,10 +88,8 @@ class Model:
     shape_b: wp.array = None
     shape_radius: wp.array = None
     shape_volume: wp.array = None
-    shape_voxel_start: wp.array = None
-    shape_voxel_count: wp.array = None
+    shape_voxel_grid: wp.array = None
     shape_voxel_volume: wp.array = None
-    voxel_pos: wp.array = None
     capsule_slices: int = 0
     arrays: ModelArrays = field(default=None)  # the kernel arrays above as one struct
 
@@ -146,8 +147,11 @@ def box_contact_points(lo, hi, spacing: float) -> list[tuple[float, float, float
 
 
 def arr(x, dtype) -> wp.array:
-    """Warp array on the simulation device from a list or numpy array (int -> int32, else float64)."""
-    return wp.array(np.asarray(x, dtype=np.int32 if dtype is int else np.float64), dtype=dtype, device=DEVICE)
+    """Warp array on the simulation device from a list or numpy array (int, vec3i -> int32, else float64)."""
+    if isinstance(x, np.ndarray) and x.dtype.names:  # structured: rows of a Warp struct
+        return wp.array(x, dtype=dtype, device=DEVICE)
+    integer = dtype is int or dtype == wp.vec3i
+    return wp.array(np.asarray(x, dtype=np.int32 if integer else np.float64), dtype=dtype, device=DEVICE)
 
 
 def build_model(cfg: CharacterConfig) -> Model:
@@ -244,6 +248,8 @@ def build_model(cfg: CharacterConfig) -> Model:
         contact_pos=arr(cp, wp.vec3d),
         contact_radius=arr(cr, wp.float64),
         contact_mu=arr(cm, wp.float64),
+        body_contact_start=arr(np.searchsorted(cb, np.arange(len(names))), int),
+        body_contact_count=arr(np.bincount(cb, minlength=len(names)), int),
         gravity=wp.vec3d(*cfg.gravity),
         timestep=cfg.timestep,
         contact_kn=c.normal_stiffness,
@@ -270,11 +276,46 @@ def _bound_radius(s: ShapeConfig) -> float:
     return float(np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))))
 
 
+ELEMENT_GROUP = 8  # consecutive surface elements (neighbours on their shape) per culling group
+
+
+def _element_groups(body: np.ndarray, pos: np.ndarray, half: np.ndarray, nb: int) -> dict:
+    """Each body's elements (sorted by body) cut into groups of ELEMENT_GROUP consecutive ones, each with a
+    bounding sphere (centre, reach = radius + largest half-size, body frame [m]) so the liquid kernel can
+    skip a dry group or treat a wholly wet one without per-element level tests."""
+    g_body, g_start, g_count, g_centre, g_reach = [], [], [], [], []
+    for b in range(nb):
+        idx = np.flatnonzero(body == b)
+        for k in range(0, len(idx), ELEMENT_GROUP):
+            e = idx[k : k + ELEMENT_GROUP]
+            lo, hi = pos[e].min(0), pos[e].max(0)
+            c = 0.5 * (lo + hi)
+            g_body.append(b), g_start.append(e[0]), g_count.append(len(e)), g_centre.append(c)
+            g_reach.append(np.linalg.norm(pos[e] - c, axis=1).max() + half[e].max())
+    counts = np.bincount(g_body, minlength=nb)
+    return {
+        "body_group_start": (np.r_[0, np.cumsum(counts)[:-1]], int),
+        "body_group_count": (counts, int),
+        "group_elem_start": (g_start, int),
+        "group_elem_count": (g_count, int),
+        "group_center": (np.asarray(g_centre, float).reshape(-1, 3), wp.vec3d),
+        "group_reach": (g_reach, wp.float64),
+    }
+
+
+def _element_records(pos, normal, area, half) -> np.ndarray:
+    """SurfaceElement rows (kernels/types.py) of the elements as a numpy structured array."""
+    rec = np.zeros(len(area), dtype=SurfaceElement.numpy_dtype())
+    rec["line"] = np.hstack([normal, np.cross(pos, normal)])
+    rec["pos"], rec["area"], rec["half_size"] = pos, area, half
+    return rec
+
+
 def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
     """Surface elements (sorted by body), shape table and box voxels, as (values, dtype) pairs."""
     lq = cfg.liquid
     eb, ep, en, ea, eh = [], [], [], [], []
-    sa, sb, sr, st, sv, vs, vc, vv, vox = [], [], [], [], [], [], [], [], []
+    sa, sb, sr, st, sv, vg, vv = [], [], [], [], [], [], []
     bound = np.zeros(nb)
     zero = (0.0, 0.0, 0.0)
     for i, s in shapes:
@@ -284,26 +325,21 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
         bound[i] = max(bound[i], _bound_radius(s))
         st.append(SHAPE_TYPES[s.type])
         sv.append(shape_volume(s))
-        vs.append(len(vox))
         if s.type == "box":
-            centres, dv = box_voxels(s, lq.voxel_size)
-            vox += list(centres)
-            vc.append(len(centres)), vv.append(dv)
+            n = box_voxel_grid(s, lq.voxel_size)
+            vg.append(n), vv.append(shape_volume(s) / n.prod())
             sa.append(s.corner_min), sb.append(s.corner_max), sr.append(0.0)
         else:
-            vc.append(0), vv.append(0.0)
+            vg.append((0, 0, 0)), vv.append(0.0)
             sa.append(s.center if s.type == "sphere" else s.p1)
             sb.append(zero if s.type == "sphere" else s.p2)
             sr.append(s.radius)
-    counts = np.bincount(eb, minlength=nb)
+    pos, normal, half = np.concatenate(ep), np.concatenate(en), np.concatenate(eh)
+    groups = _element_groups(np.asarray(eb), pos, half, nb)
     return {
         "elem_body": (eb, int),
-        "elem_pos": (np.concatenate(ep), wp.vec3d),
-        "elem_normal": (np.concatenate(en), wp.vec3d),
-        "elem_area": (np.concatenate(ea), wp.float64),
-        "elem_half_size": (np.concatenate(eh), wp.float64),
-        "body_elem_start": (np.r_[0, np.cumsum(counts)[:-1]], int),
-        "body_elem_count": (counts, int),
+        "elements": (_element_records(pos, normal, np.concatenate(ea), half), SurfaceElement),
+        **groups,
         "body_bound_radius": (bound, wp.float64),
         "shape_body": ([i for i, _ in shapes], int),
         "shape_type": (st, int),
@@ -311,10 +347,8 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
         "shape_b": (sb, wp.vec3d),
         "shape_radius": (sr, wp.float64),
         "shape_volume": (sv, wp.float64),
-        "shape_voxel_start": (vs, int),
-        "shape_voxel_count": (vc, int),
+        "shape_voxel_grid": (vg, wp.vec3i),
         "shape_voxel_volume": (vv, wp.float64),
-        "voxel_pos": (np.asarray(vox, float).reshape(-1, 3), wp.vec3d),
     }
 
 

@@ -78,7 +78,7 @@ class State:
 
 
 def make_data(model: Model, n: int) -> DataArrays:
-    """Per-step scratch for n candidates (about 25 kB each for the Bip)."""
+    """Per-step scratch for n candidates (about 19 kB each for the Bip; see ``warpwalk bench``)."""
     nb, nv, ncp = model.nb, model.nv, model.ncp
     sv, sm = wp.spatial_vectord, wp.spatial_matrixd
     return _struct(
@@ -88,14 +88,12 @@ def make_data(model: Model, n: int) -> DataArrays:
             body_pos=_zeros((n, nb), wp.vec3d),
             body_twist=_zeros((n, nb), sv),
             body_bias=_zeros((n, nb), sv),
-            body_inertia_o=_zeros((n, nb), sm),
             dof_motion=_zeros((n, nv), sv),
             body_fext=_zeros((n, nb), sv),
             body_art_inertia=_zeros((n, nb), sm),
             body_art_bias=_zeros((n, nb), sv),
-            dof_u_force=_zeros((n, nv), sv),
-            body_dinv=_zeros((n, nb), sm),
-            dof_u=_zeros((n, nv), wp.float64),
+            dof_aba_w=_zeros((n, nv), sv),
+            dof_aba_y=_zeros((n, nv), wp.float64),
             body_acc=_zeros((n, nb), sv),
             body_force=_zeros((n, nb), sv),
             body_composite=_zeros((n, nb), sm),

@@ -110,10 +110,16 @@ def shape_elements(shape: ShapeConfig, size: float) -> Elements:
     return Elements(pos=cat[0], normal=cat[1], area=cat[2][:, 0], half_size=cat[3][:, 0])
 
 
+def box_voxel_grid(shape: ShapeConfig, size: float) -> np.ndarray:
+    """Voxels per axis of the grid of edge <= ``size`` [m] filling a box, (3,) int."""
+    lo, hi = np.asarray(shape.corner_min), np.asarray(shape.corner_max)
+    return np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(int)
+
+
 def box_voxels(shape: ShapeConfig, size: float) -> tuple[np.ndarray, float]:
     """Centres of a grid of voxels of edge <= ``size`` [m] filling a box (body frame), and one voxel's volume."""
     lo, hi = np.asarray(shape.corner_min), np.asarray(shape.corner_max)
-    n = np.maximum(1, np.ceil((hi - lo) / size - 1e-9)).astype(int)
+    n = box_voxel_grid(shape, size)
     axes = [lo[a] + (np.arange(n[a]) + 0.5) * (hi[a] - lo[a]) / n[a] for a in range(3)]
     centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
     return centres, float(np.prod((hi - lo) / n))
