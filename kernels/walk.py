@@ -116,14 +116,29 @@ def joint_anchor(model: ModelArrays, data: DataArrays, cid: int, body: int) -> v
 
 
 @wp.func
+def body_ground_force(model: ModelArrays, data: DataArrays, cid: int, body: int) -> f64:
+    """Vertical ground force on one body [N] (sum over its contact points)."""
+    f = ZERO
+    start = model.body_contact_start[body]
+    for j in range(start, start + model.body_contact_count[body]):
+        f = f + data.contact_normal_force[cid, j]
+    return f
+
+
+@wp.func
 def foot_ground_force(model: ModelArrays, data: DataArrays, cid: int, foot: int, toes: int) -> f64:
     """Vertical ground force on a foot and its toes [N]."""
-    f = ZERO
-    for j in range(model.contact_body.shape[0]):
-        b = model.contact_body[j]
-        if b == foot or b == toes:
-            f = f + data.contact_normal_force[cid, j]
-    return f
+    return body_ground_force(model, data, cid, foot) + body_ground_force(model, data, cid, toes)
+
+
+@wp.func
+def body_slide(model: ModelArrays, state: StateArrays, cid: int, body: int) -> f64:
+    """Largest accumulated slide of one body's contact points since the last reset [m]."""
+    slide = ZERO
+    start = model.body_contact_start[body]
+    for j in range(start, start + model.body_contact_count[body]):
+        slide = wp.max(slide, state.contact_slide[cid, j])
+    return slide
 
 
 @wp.func
@@ -257,11 +272,8 @@ def advance_phase(
     # ---- end of step: slip of the stance foot during the step
     stance_foot = ctrl.role_body[ROLE_STANCE_ANKLE, stance]
     stance_toes = ctrl.role_body[ROLE_STANCE_TOE, stance]
-    slip = ZERO
+    slip = wp.max(body_slide(model, state, cid, stance_foot), body_slide(model, state, cid, stance_toes))
     for j in range(model.contact_body.shape[0]):
-        b = model.contact_body[j]
-        if b == stance_foot or b == stance_toes:
-            slip = wp.max(slip, state.contact_slide[cid, j])
         state.contact_slide[cid, j] = ZERO
     if cs.steps[cid] > 0:  # the first step starts from a standing pose
         metrics.max_stance_slip[cid] = wp.max(metrics.max_stance_slip[cid], slip)
@@ -544,23 +556,38 @@ def add_virtual_force(model: ModelArrays, ctrl: ControllerArrays, cd: Controller
 def apply_stance_hip_rule(
     model: ModelArrays, ctrl: ControllerArrays, cd: ControllerDataArrays, data: DataArrays, w: Walker, hip_vf: vec3
 ) -> vec3:  # fmt: skip
-    """SIMBICON: the stance hip makes the net torque on the pelvis equal the pelvis PD torque toward
-    its target (trajectory in the heading-turned character frame): T_sh = -T_pelvis - sum of the other
-    pelvis joints; plus its share of the virtual force and Cartwheel's stance-hip damping.
+    """SIMBICON: the hips make the net torque on the pelvis equal the pelvis PD torque toward its
+    target (trajectory in the heading-turned character frame). The makeup torque
+    -T_pelvis - sum of the pelvis joints goes to the stance and swing hips in the ratio of the
+    vertical ground forces on the two feet (Cartwheel's computeHipTorques; all to the stance hip
+    while neither foot touches), so a foot that has just landed takes its torque as it takes
+    load. The stance hip adds its share of the virtual force and Cartwheel's stance-hip damping.
     Returns the pelvis PD torque."""
     cid = w.cid
     nb = model.body_parent.shape[0]
     stance_hip = ctrl.role_body[ROLE_STANCE_HIP, w.stance]
+    swing_hip = ctrl.role_body[ROLE_SWING_HIP, w.stance]
+    f_stance = foot_ground_force(
+        model, data, cid, ctrl.role_body[ROLE_STANCE_ANKLE, w.stance], ctrl.role_body[ROLE_STANCE_TOE, w.stance]
+    )
+    f_swing = foot_ground_force(
+        model, data, cid, ctrl.role_body[ROLE_SWING_ANKLE, w.stance], ctrl.role_body[ROLE_SWING_TOE, w.stance]
+    )
+    ratio = ONE
+    if f_stance + f_swing > ZERO:
+        ratio = f_stance / (f_stance + f_swing)
     pelvis_rot = data.body_rot[cid, 0]
     w_pelvis = wp.spatial_top(data.body_twist[cid, 0])
     heading = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.command[3])
     target = heading * cd.role_target[cid, ROLE_ROOT]
     t_pelvis = pd_torque(pelvis_rot, pelvis_rot, target, w_pelvis, vec3(ZERO, ZERO, ZERO), ctrl.body_kp[0], ctrl.body_kd[0])
     t_pelvis = scale_torque(t_pelvis, pelvis_rot, ctrl.body_scale[0])
-    t = -t_pelvis
+    makeup = -t_pelvis
     for i in range(1, nb):
-        if model.body_parent[i] == 0 and i != stance_hip:
-            t = t - cd.joint_torque[cid, i]
+        if model.body_parent[i] == 0:
+            makeup = makeup - cd.joint_torque[cid, i]
+    cd.joint_torque[cid, swing_hip] = cd.joint_torque[cid, swing_hip] + makeup * (ONE - ratio)
+    t = cd.joint_torque[cid, stance_hip] + makeup * ratio
     w_rel = w_pelvis - wp.spatial_top(data.body_twist[cid, stance_hip])
     speed = wp.length(w_rel)
     if speed > ctrl.stance_hip_max_velocity:
@@ -675,9 +702,21 @@ def eval_walk_controller(
     hip_vf = add_virtual_force(model, ctrl, cd, data, w, virtual_force(ctrl, w, model_mass(model)))
     apply_stance_hip_rule(model, ctrl, cd, data, w, hip_vf)
     joint_torques_to_tau(model, cd, data, cid)
+    cd.effort[cid] = actuator_effort(model, data, cid)
     observe(cs, w, dt)
     cs.phase[cid] = w.phase + dt / step_time
     accumulate_target_acceleration(cs, cd, metrics, state, ctrl, w, dt)
+
+
+@wp.func
+def actuator_effort(model: ModelArrays, data: DataArrays, cid: int) -> f64:
+    """Sum of |tau| over the actuated DOFs after the torque limits [N m] (the joint limits' passive
+    torques, added later by finish_step, are not effort)."""
+    e = ZERO
+    for k in range(6, data.tau.shape[1]):
+        m = model.dof_tau_max[k]
+        e = e + wp.abs(wp.clamp(data.tau[cid, k], -m, m))
+    return e
 
 
 @wp.func
@@ -729,12 +768,10 @@ def update_metrics(
     if t < ctrl.warmup:
         return
     dt = model.timestep
-    energy = ZERO
     acc = ZERO
     for k in range(6, state.qd.shape[1]):
-        energy = energy + wp.abs(data.tau[cid, k])
         acc = acc + wp.abs(data.qdd[cid, k])
-    metrics.energy[cid] = metrics.energy[cid] + energy * dt
+    metrics.energy[cid] = metrics.energy[cid] + cd.effort[cid] * dt
     metrics.accel[cid] = metrics.accel[cid] + f64(0.75) * acc * dt
     # drag torques about every joint: the moment of its subtree's drag about the joint anchor
     origin = data.body_pos[cid, 0]

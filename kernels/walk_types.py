@@ -156,6 +156,7 @@ class ControllerDataArrays:
     joint_torque: wp.array2d(dtype=vec3)  # torque on each body from its parent joint, world [N m] (N, nb)
     subtree_force: wp.array2d(dtype=wp.spatial_vectord)  # scratch spatial force sums (N, nb)
     swing_target: wp.array(dtype=vec3)  # world target of the swing ankle [m] (N,)
+    effort: wp.array(dtype=f64)  # sum of |actuator torque| after the torque limits, this step [N m] (N,)
 
 
 @wp.struct
@@ -166,7 +167,7 @@ class MetricArrays:
     fall_time: wp.array(dtype=f64)  # [s], -1 if it did not fall (N,)
     unstable_steps: wp.array(dtype=int)  # unstable steps after the warm-up (N,)
     max_stance_slip: wp.array(dtype=f64)  # largest stance-foot anchor travel in one step [m] (all steps) (N,)
-    energy: wp.array(dtype=f64)  # integral of sum |tau| over actuated DOFs [N m s] (N,)
+    energy: wp.array(dtype=f64)  # integral of sum |actuator torque| (limited; no joint-limit torque) [N m s] (N,)
     drag: wp.array(dtype=f64)  # integral of sum over joints |drag torque about the joint| [N m s] (N,)
     accel: wp.array(dtype=f64)  # integral of 0.25 sum |theta_d''| + 0.75 sum |theta''| [rad/s] (N,)
     window_time: wp.array(dtype=f64)  # time accumulated in the metric window [s] (N,)

@@ -62,7 +62,8 @@ def walking_pose(model, rng):
 
 
 def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), torques=None, params=None):
-    """Run one controller stage; returns (tau (nv,), stance-hip/pelvis vector, joint torques (nb, 3))."""
+    """Run one controller stage; returns (tau (nv,), stance-hip/pelvis vector, joint torques (nb, 3),
+    ground normal force per contact point (ncp,))."""
     state = State(model, q[None])
     data = make_data(model, 1)
     cmds = [W.CommandSchedule()]
@@ -74,7 +75,7 @@ def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), t
     launch(P.probe_stage, 1, [model.arrays, liquid_arrays([LiquidSchedule.make(level=level)]), ball_arrays([NO_BALLS], [0.0]),
                               arrays, schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, stage, stance,
                               wp.vec3d(*force), hip])  # fmt: skip
-    return data.tau.numpy()[0], hip.numpy()[0], cd.joint_torque.numpy()[0]
+    return data.tau.numpy()[0], hip.numpy()[0], cd.joint_torque.numpy()[0], data.contact_normal_force.numpy()[0]
 
 
 def stance_leg_dofs(model, stance):
@@ -95,7 +96,7 @@ def test_gravity_compensation_is_gradient_of_weight_minus_buoyancy(model, ctrl, 
     # for every joint off the stance leg; the stance leg gets none
     q = walking_pose(model, np.random.default_rng(stance))
     q[1] += 0.0 if level == 0 else -0.1
-    tau, _, _ = run_probe(model, ctrl, q, P.STAGE_GRAVITY, stance, level=level)
+    tau, _, _, _ = run_probe(model, ctrl, q, P.STAGE_GRAVITY, stance, level=level)
     _, _, bf, bt = ww.liquid_wrench(model, q, np.zeros(model.nv), level, 1000.0, 1.0)
     B = bf[0, :, 1]
     safe = np.where(B > 0, B, 1.0)
@@ -130,7 +131,7 @@ def test_virtual_force_is_weighted_chain_jacobian(model, ctrl):
     q = walking_pose(model, np.random.default_rng(7))
     params = ctrl.params.copy()
     params[PARAM_NAMES.index("virtual_force.max_ankle_torque")] = 1e9
-    tau, hip, _ = run_probe(model, ctrl, q, P.STAGE_VIRTUAL_FORCE, stance, force=tuple(force), params=params)
+    tau, hip, _, _ = run_probe(model, ctrl, q, P.STAGE_VIRTUAL_FORCE, stance, force=tuple(force), params=params)
     names = ["torso", "pelvis", "lUpperLeg", "lLowerLeg", "lFoot"]
     idx = [model.body_index(n) for n in names]
     mass = model.body_mass.numpy()
@@ -159,20 +160,40 @@ def test_virtual_force_is_weighted_chain_jacobian(model, ctrl):
         assert got == pytest.approx(fd, rel=1e-6, abs=1e-7), model.dof_names[d]
 
 
-def test_stance_hip_rule_gives_pelvis_its_pd_torque(model, ctrl):
-    # net torque on the pelvis from its joints (each applies -T to it) = the pelvis PD torque
-    q = walking_pose(model, np.random.default_rng(3))
+@pytest.mark.parametrize("sink", [0.0, 0.004], ids=["feet-in-air", "both-feet-loaded"])
+def test_stance_hip_rule_gives_pelvis_its_pd_torque(model, ctrl, sink):
+    """Net torque on the pelvis from its joints (each applies -T to it) = the pelvis PD torque; the
+    makeup torque goes to the stance and swing hips in the ratio of the feet's ground forces
+    (all to the stance hip when no foot touches)."""
+    rng = np.random.default_rng(3)
+    q = walking_pose(model, rng)
+    if sink:  # standing, pressed into the ground, turned from the heading: both feet bear load
+        q = standing_pose(model)
+        q[1] -= sink
+        q[3:7] = _qmul(axis_angle_quat([0.0, 1.0, 0.0], 0.1), q[3:7])
+    else:
+        q[1] += 0.3
     torques = np.random.default_rng(4).normal(size=(model.nb, 3)) * 20
     params = ctrl.params.copy()
     params[PARAM_NAMES.index("stance_hip.damping")] = 0.0
     params[PARAM_NAMES.index("stance_hip.max_twist")] = 1e9
+    contact_body = model.contact_body.numpy()
     for stance in (0, 1):
-        _, t_pelvis, after = run_probe(model, ctrl, q, P.STAGE_STANCE_HIP, stance, torques=torques, params=params)
+        _, t_pelvis, after, fn = run_probe(model, ctrl, q, P.STAGE_STANCE_HIP, stance, torques=torques, params=params)
         children = [i for i in range(model.nb) if model.body_parent.numpy()[i] == 0]
         np.testing.assert_allclose(-after[children].sum(0), t_pelvis, atol=1e-9)
         assert np.abs(t_pelvis).max() > 1.0  # the tilted pelvis really asks for a torque
-        other = [i for i in range(1, model.nb) if i != model.body_index("lUpperLeg" if stance == 0 else "rUpperLeg")]
-        np.testing.assert_array_equal(after[other], torques[other])  # only the stance hip changes
+        sides = ("l", "r") if stance == 0 else ("r", "l")
+        hips = [model.body_index(f"{s}UpperLeg") for s in sides]
+        feet = [[model.body_index(f"{s}Foot"), model.body_index(f"{s}Toes")] for s in sides]
+        load = [fn[np.isin(contact_body, f)].sum() for f in feet]
+        ratio = load[0] / sum(load) if sum(load) > 0 else 1.0
+        assert (0.2 < ratio < 0.8) if sink else ratio == 1.0
+        makeup = -t_pelvis - torques[children].sum(0)
+        np.testing.assert_allclose(after[hips[0]] - torques[hips[0]], ratio * makeup, atol=1e-9)
+        np.testing.assert_allclose(after[hips[1]] - torques[hips[1]], (1 - ratio) * makeup, atol=1e-9)
+        other = [i for i in range(1, model.nb) if i not in hips]
+        np.testing.assert_array_equal(after[other], torques[other])  # only the hips change
 
 
 def _leg_ik(model, hip, targets, normal=(1.0, 0.0, 0.0)):

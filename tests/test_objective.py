@@ -67,14 +67,8 @@ def test_penalties():
     assert f(fell=[True], speed_error=[1.0]) == pytest.approx(10.0 + 1e10 + 1e15)
 
 
-def test_metrics_accumulate_what_the_step_computed(model, ctrl):
-    """One controlled step in 0.6 m of water (limbs swinging) with the warm-up off: energy = sum |tau| dt, accel =
-    0.75 sum |qdd| dt (no desired part in the first control steps), drag = sum over joints of the
-    moment of the subtree's drag about the joint, recomputed with liquid_wrench."""
-    cmds = [W.CommandSchedule.make(speed=0.7)]
-    liquid = LiquidSchedule.make(level=0.6)
-    q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
-    qd0[0, 6:] += np.random.default_rng(1).normal(0.0, 1.5, model.nv - 6)  # limbs swinging through the water
+def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):
+    """One step of the walking kernel from (q0, qd0) with the warm-up off: (metrics, data)."""
     state, data = State(model, q0, qd0), make_data(model, 1)
     arrays = ctrl.candidates()
     arrays.warmup = 0.0
@@ -82,9 +76,35 @@ def test_metrics_accumulate_what_the_step_computed(model, ctrl):
     args = [model.arrays, liquid_arrays([liquid]), ball_arrays([NO_BALLS], [0.7]), arrays,
             schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, met, 1]  # fmt: skip
     launch(K.simulate_walk, 1, args)
+    return met, data
+
+
+def test_metrics_accumulate_what_the_step_computed(model, ctrl):
+    """One controlled step in 0.6 m of water (limbs swinging, a knee beyond its limit) with the warm-up
+    off: energy = sum |actuator tau| dt (the same step with the joint limits removed, where tau is
+    the actuators' alone: the limit's passive torque is not effort), accel = 0.75 sum |qdd| dt (no
+    desired part in the first control steps), drag = sum over joints of the moment of the
+    subtree's drag about the joint, recomputed with liquid_wrench."""
+    cmds = [W.CommandSchedule.make(speed=0.7)]
+    liquid = LiquidSchedule.make(level=0.6)
+    q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
+    qd0[0, 6:] += np.random.default_rng(1).normal(0.0, 1.5, model.nv - 6)  # limbs swinging through the water
+    knee = model.body_index("lLowerLeg")
+    dof, qi = model.body_qd_start.numpy()[knee], model.body_q_start.numpy()[knee]
+    q0[0, qi] = model.dof_limit_upper.numpy()[dof] + 0.2  # 0.2 rad beyond the limit
+    met, data = _one_walk_step(model, ctrl, cmds, liquid, q0, qd0)
+    # numpy() is a view on the CPU: keep copies
+    lower, upper = model.dof_limit_lower.numpy().copy(), model.dof_limit_upper.numpy().copy()
+    try:
+        model.dof_limit_lower.fill_(-1e9), model.dof_limit_upper.fill_(1e9)
+        met_free, data_free = _one_walk_step(model, ctrl, cmds, liquid, q0, qd0)
+    finally:
+        model.dof_limit_lower.assign(lower), model.dof_limit_upper.assign(upper)
     dt = model.timestep
     tau, qdd = data.tau.numpy()[0, 6:], data.qdd.numpy()[0, 6:]
-    assert met.energy.numpy()[0] == pytest.approx(np.abs(tau).sum() * dt, rel=1e-12)
+    assert abs(tau[dof - 6] - data_free.tau.numpy()[0, dof]) > 10.0  # the limit pushes back
+    assert met.energy.numpy()[0] == pytest.approx(np.abs(data_free.tau.numpy()[0, 6:]).sum() * dt, rel=1e-12)
+    assert met.energy.numpy()[0] == pytest.approx(met_free.energy.numpy()[0], rel=1e-12)
     assert met.accel.numpy()[0] == pytest.approx(0.75 * np.abs(qdd).sum() * dt, rel=1e-12)
 
     force, torque, _, _ = ww.liquid_wrench(model, q0, qd0, 0.6, 1000.0, 1.0)  # per body, about its CoM

@@ -138,6 +138,7 @@ def _controller_data(model: Model, n: int):
         joint_torque=_zeros((n, model.nb), wp.vec3d),
         subtree_force=_zeros((n, model.nb), wp.spatial_vectord),
         swing_target=_zeros(n, wp.vec3d),
+        effort=_zeros(n, wp.float64),
     )
 
 
@@ -254,6 +255,7 @@ def _sample(metrics, cs, data, t) -> dict:
         "desired_distance": metrics.desired_distance.numpy().copy(),
         "window_time": metrics.window_time.numpy().copy(),
         "delta": cs.delta.numpy().copy(),
+        "steps": cs.steps.numpy().copy(),
         "max_stance_slip": metrics.max_stance_slip.numpy().copy(),
         "drag_force": np.linalg.norm(drag, axis=1),
         "buoyancy": buoy[:, 1].copy(),
