@@ -61,7 +61,8 @@ DELTA_MAX = 0.09
 _cache: dict = {}
 
 
-def _controller(problem: dict):
+def problem_controller(problem: dict):
+    """(Model, Controller) of a sweep problem (its ``controller`` file, else the default), once per process."""
     key = problem.get("controller")
     if key not in _cache:
         model = load_character()
@@ -75,7 +76,7 @@ def parameter_names(ctrl) -> list[str]:
 
 def space(problem: dict, cell: dict) -> dict:
     """Names, start (the controller's knots), bounds and initial step of the parameter vector."""
-    _, ctrl = _controller(problem)
+    _, ctrl = problem_controller(problem)
     names = parameter_names(ctrl)
     x0, lo, hi = [], [], []
     for c in OPTIMIZED_CURVES:
@@ -121,7 +122,7 @@ def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[
 
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     """Walk every row of X in its cell's liquid level at its speed; the objective and its terms."""
-    model, ctrl = _controller(problem)
+    model, ctrl = problem_controller(problem)
     knots, params = ctrl.decode(parameter_names(ctrl), X)
     replay = replay_settings(problem)
     res = run_walks(model, ctrl, knot_values=knots, params=params, **cell_walks(cells, replay))

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .controller import PARAM_NAMES, load_controller
+from .controller import PARAM_NAMES
 from .liquid import LiquidSchedule
-from .model import load_character
+from .objective import problem_controller
 from .walk import CommandSchedule, run_walks
 
 # (parameter, lower, upper)
@@ -51,16 +51,6 @@ TUNED_CURVES = (
     ("swing.height", 0.055, 0.3),
 )
 
-_cache: dict = {}
-
-
-def _controller(problem: dict):
-    key = problem.get("controller")
-    if key not in _cache:
-        model = load_character()
-        _cache[key] = (model, load_controller(model, key))
-    return _cache[key]
-
 
 def _layout(ctrl):
     """Names, defaults and bounds of the tuned vector."""
@@ -76,14 +66,24 @@ def _layout(ctrl):
 
 def space(problem: dict, cell: dict) -> dict:
     """The tuned vector: controller scalars and trajectory knots, from the controller file's values."""
-    _, ctrl = _controller(problem)
+    _, ctrl = problem_controller(problem)
     names, x0, lo, hi = _layout(ctrl)
     return {"names": names, "x0": x0, "lower": lo, "upper": hi, "sigma0": 0.1}
 
 
+def robustness_fitness(m: dict, duration: float) -> np.ndarray:
+    """The module docstring's fitness per row of walk metrics ``m`` (arrays (candidates, scenarios))."""
+    left = np.where(m["fell"], duration - m["fall_time"], 0.0) / duration
+    fell = 100.0 * m["fell"] * (1.0 + left)
+    speed = np.where(m["fell"], 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
+    slip = np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0)
+    delta = 2.0 * np.abs(m["delta"]) / 0.09
+    return (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
+
+
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     """Robustness fitness (module docstring) of each row over problem["scenarios"]."""
-    model, ctrl = _controller(problem)
+    model, ctrl = problem_controller(problem)
     scenarios = [tuple(map(float, s)) for s in problem["scenarios"]]
     s = len(scenarios)
     knots, params = ctrl.decode(_layout(ctrl)[0], X)
@@ -95,12 +95,7 @@ def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
         knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0),
     )  # fmt: skip
     m = {k: v.reshape(len(X), s) for k, v in res.metrics.items() if np.ndim(v) == 1}
-    left = np.where(m["fell"], duration - m["fall_time"], 0.0) / duration
-    fell = 100.0 * m["fell"] * (1.0 + left)
-    speed = np.where(m["fell"], 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
-    slip = np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0)
-    delta = 2.0 * np.abs(m["delta"]) / 0.09
-    fitness = (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
+    fitness = robustness_fitness(m, duration)
     return [
         {"fitness": float(f), "falls": float(m["fell"][i].sum()), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
          "max_speed_error": float(m["speed_error"][i].max())}  # fmt: skip
