@@ -22,6 +22,7 @@ from .controller import (
     apparent_gravity,
     catmull_rom,
     combiner_weights,
+    drag_at_command,
     drag_tilt_offset,
     frame_rotation,
     heading_of,
@@ -211,7 +212,10 @@ def swing_ankle_target(
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
     # steady drag tilts the pendulum's vertical: the foot goes behind the IPM point for a forward walk
-    tilt = drag_tilt_offset(wp.quat_rotate_inv(w.char_rot, w.drag_accel), h, g)
+    # (the sagittal drag taken at most at the commanded speed: drag_at_command)
+    a = wp.quat_rotate_inv(w.char_rot, w.drag_accel)
+    a = vec3(a[0], a[1], drag_at_command(a[2], w.command[0], w.command[0] - cs.prev_speed_error[w.cid]))
+    tilt = drag_tilt_offset(a, h, g)
     sz = param(ctrl, w.cid, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(ctrl, w.cid, P_IPM_SHORTENING)
     sz = wp.clamp(sz + tilt[2] + cs.delta[w.cid], -lim, lim)
     sx = param(ctrl, w.cid, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g) + tilt[0]

@@ -10,7 +10,13 @@ from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
 from warpwalk.kernels import controller_probe as P
-from warpwalk.kernels.controller import apparent_gravity, combiner_weights, drag_tilt_offset, ipm_step_offset
+from warpwalk.kernels.controller import (
+    apparent_gravity,
+    combiner_weights,
+    drag_at_command,
+    drag_tilt_offset,
+    ipm_step_offset,
+)
 from warpwalk.kernels.walk_types import CommandArrays
 from warpwalk.launch import launch
 from warpwalk.liquid import LiquidSchedule, liquid_arrays
@@ -280,6 +286,14 @@ def test_drag_tilt_offset_balances_the_pendulum(a):
     force = m * (np.array(a) + [0.0, -G, 0.0])
     np.testing.assert_allclose(np.cross(r, force), 0.0, atol=1e-12)
     assert foot[1] == 0.0 and (np.dot(foot, a) > 0 or not any(a))  # along the drag: behind a forward walker
+
+
+def test_drag_at_command_scales_quadratic_drag_down_to_the_commanded_speed():
+    d = lambda drag, vd, mean: float(drag_at_command(f64(drag), f64(vd), f64(mean)))  # noqa: E731
+    assert d(-0.8, 0.5, 0.5) == -0.8 and d(-0.8, 0.5, 0.4) == -0.8  # at or below the command: as measured
+    assert d(-0.8, 0.5, 0.625) == pytest.approx(-0.8 * 0.8**2, rel=1e-15)  # 25 % fast: drag at 0.5 m/s
+    assert d(-0.8, 0.5, 2.0) == pytest.approx(-0.8 * 0.25, rel=1e-15)  # bounded at a quarter
+    assert d(-0.8, 0.0, 0.3) == -0.8  # standing command
 
 
 def test_apparent_gravity_is_weight_minus_buoyancy_per_mass():

@@ -126,10 +126,7 @@ def changes(model, ctrl):
     return run_walks(model, ctrl, duration=50.0, liquid=list(liq), commands=list(cmds))
 
 
-SLOW_BRINE = pytest.mark.xfail(strict=True, reason="known gap (README, issue 5): brine tracked within 5 % after 13 steps")
-
-
-@pytest.mark.parametrize("name", [n if "brine" not in n else pytest.param(n, marks=SLOW_BRINE) for n in LIQUID_CHANGES])
+@pytest.mark.parametrize("name", list(LIQUID_CHANGES))
 def test_liquid_changes_no_fall_and_speed_tracked_within_10_steps(changes, name):
     i = list(LIQUID_CHANGES).index(name)
     _, cmds, end = LIQUID_CHANGES[name]
