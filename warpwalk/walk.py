@@ -16,6 +16,7 @@ import warp as wp
 from .balls import NO_BALLS, BallThrows, ball_arrays
 from .controller import Controller
 from .dynamics import forward_kinematics
+from .kernels import dynamics_api
 from .kernels import walk as K
 from .kernels.walk_types import NUM_ROLES, CommandArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
 from .launch import launch
@@ -23,7 +24,7 @@ from .liquid import NO_LIQUID, LiquidSchedule, liquid_arrays
 from .model import Model
 from .poses import standing_pose
 from .recording import Recording
-from .runtime import DEVICE
+from .runtime import DEVICE, prepare
 from .schedule import Knots, Schedule, schedule_arrays
 from .state import State, make_data
 
@@ -170,6 +171,13 @@ def _as_list(x) -> list:
 
 
 SAMPLE = 0.25  # s between samples of the per-candidate series (speed windows, plots)
+
+
+def load_walk_kernels() -> None:
+    """Load every kernel a walk uses (compiling them on a first run), so that a timing taken
+    afterwards measures the walk alone."""
+    prepare(dynamics_api.compute_body_kinematics)
+    prepare(K.simulate_walk)
 
 
 def run_walks(

@@ -18,7 +18,7 @@ from .plots import check_png_path, plot_walk
 from .replay import DEFAULT_REPLAY, ParamsFile, load_params, sim_progress
 from .schedule import parse_schedule
 from .usd_export import check_usd_path, export_usd
-from .walk import CommandSchedule, run_walks
+from .walk import CommandSchedule, load_walk_kernels, run_walks
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
 CONVERGED_WINDOW = 5.0  # s
@@ -92,6 +92,7 @@ def run_walk_command(args) -> dict:
     commands, liquid, balls = walk_inputs(args)
     knots, params_rows = controller.decode(params.names, params.values) if params else (None, None)
     fps = args.fps if (args.usd or args.plot) else None
+    load_walk_kernels()  # wall_seconds and the real-time factor exclude a first run's compile
     t0 = time.perf_counter()
     with sim_progress(duration, True) as tick:
         res = run_walks(
