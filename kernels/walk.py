@@ -212,7 +212,8 @@ def swing_ankle_target(
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
     # steady drag tilts the pendulum's vertical: the foot goes behind the IPM point for a forward walk
-    # (the sagittal drag taken at most at the commanded speed: drag_at_command)
+    # (the sagittal drag taken at most at the commanded speed: drag_at_command; the last step's mean
+    # speed is known while learning is on, else the drag is used as measured)
     a = wp.quat_rotate_inv(w.char_rot, w.drag_accel)
     a = vec3(a[0], a[1], drag_at_command(a[2], w.command[0], w.command[0] - cs.prev_speed_error[w.cid]))
     tilt = drag_tilt_offset(a, h, g)
