@@ -141,11 +141,6 @@ def test_liquid_changes_no_fall_and_speed_tracked_within_10_steps(changes, name)
     assert abs(v - desired) < 0.05 * desired, f"{v:.3f} m/s vs {desired}"
 
 
-def test_liquid_changes_no_fall(changes):
-    m = metric_rows(changes)
-    assert not m["fell"].any() and not m["failed"].any()
-
-
 @pytest.mark.parametrize("level", [0.0, 0.5])
 def test_survives_three_ball_hits(model, ctrl, level):
     throws = BallThrows(count=3, mass=5.0, speed=5.0)

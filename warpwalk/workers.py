@@ -20,6 +20,7 @@ import functools
 import importlib
 import multiprocessing
 import os
+from abc import ABC, abstractmethod
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -83,13 +84,14 @@ class InProcessBackend:
         pass
 
 
-class _SlicedBackend:
+class _SlicedBackend(ABC):
     """Cut the batch into ``self.parts`` slices, submit each with ``self._submit``, collect in row order."""
 
     parts: int
 
+    @abstractmethod
     def _submit(self, *args):
-        raise NotImplementedError
+        """Start ``fn(*rest)`` for ``args = (fn, *rest)`` on a worker; returns a future."""
 
     def evaluate(self, dotted: str, problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
         slices = row_slices(len(X), self.parts)
