@@ -14,7 +14,7 @@ import pytest
 from conftest import tiny_sweep_toml
 from test_export import assert_one_line_error, run_main
 from warpwalk import cli
-from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS
+from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_sweep
 from warpwalk.objective import NORMED, NORMS
 from warpwalk.replay import read_sweep_dir
 from warpwalk.sweep import HISTORY, expand_grid, load_sweep
@@ -41,6 +41,22 @@ def test_calibration_sweep_is_the_grid_with_single_criteria(calibration):
     assert {(c["level"], c["speed"], tuple(c["weights"])) for c in cells} == {
         (h, 0.7, tuple(w)) for h in (0.25, 0.5) for w in UNIT_WEIGHTS}  # fmt: skip
     assert len(cells) == 6 and (out / HISTORY).exists()
+
+
+def test_dry_levels_get_no_drag_only_runs(tmp_path):
+    """Without liquid the drag is 0 whatever the controller: no (0,0,1) run there; a grid without
+    liquid gives the energy and accel norms only."""
+    (tmp_path / "sweep.toml").write_text(tiny_sweep_toml(levels=(0.0, 0.5), duration=1.5))
+    text = calibration_sweep(tmp_path / "sweep.toml", None, "calibration.toml")
+    (tmp_path / CALIBRATION).write_text(text)
+    cells = {(c["study"], c["level"], tuple(c["weights"])) for c in expand_grid(load_sweep(tmp_path / CALIBRATION))}
+    assert cells == {("t", 0.5, tuple(w)) for w in UNIT_WEIGHTS} | {("t-dry", 0.0, tuple(w)) for w in UNIT_WEIGHTS[:2]}
+    (tmp_path / "dry.toml").write_text(tiny_sweep_toml(levels=(0.0,), duration=1.5))
+    code = cli.main(["calibrate", "--sweep", str(tmp_path / "dry.toml"), "--out", str(tmp_path / "out"),
+                     "--workers", "1"])  # fmt: skip
+    norms_text = (tmp_path / "out" / NORMS_FILE).read_text()
+    assert code == 0 and set(tomllib.loads(norms_text)) == {"norm_energy", "norm_accel"}
+    assert "# norm_drag: none (no liquid in the grid" in norms_text
 
 
 def test_norms_are_the_mean_raw_terms_of_the_single_criterion_bests(calibration):

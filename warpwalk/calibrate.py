@@ -2,8 +2,8 @@
 issue 6 item 2), instead of the cheap default ``warpwalk.objective.NORMS``.
 
 The sweep's grid is run again with each study's weights replaced by the single criteria (1,0,0),
-(0,1,0) and (0,0,1): ``DIR/calibration.toml``, run into DIR by the sweep engine (resumable with
-``resume``). Each constant is then the mean, over the runs that optimize its term alone, of that
+(0,1,0) and (0,0,1) (at level 0, where the drag is 0, only the first two): ``DIR/calibration.toml``,
+run into DIR by the sweep engine (resumable with ``resume``). Each constant is then the mean, over the runs that optimize its term alone, of that
 term's raw value per second of the evaluation window at the run's best candidate (the objective's
 ``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds the three constants, to be pasted into a
 sweep's ``[problem]`` table.
@@ -30,26 +30,40 @@ UNITS = {"energy": "N m", "accel": "rad/s^2", "drag": "N m"}  # of each term per
 
 def calibration_sweep(sweep, generations: int | None, where: str) -> str:
     """Text of the single-criterion sweep derived from the sweep file ``sweep`` (checked, errors
-    naming ``where``): name + "-calibration", unit weights, ``generations`` if given."""
+    naming ``where``): name + "-calibration", unit weights, ``generations`` if given. Without liquid
+    (level 0) the drag is 0 whatever the controller, so a study's dry levels get a study of their
+    own, ``<name>-dry``, without the drag-only runs."""
     raw = read_toml(sweep)
     parse_sweep(raw, str(sweep))
     raw["name"] = f"{raw['name']}-calibration"
+    studies = []
     for study in raw["study"]:
-        study["weights"] = [list(w) for w in UNIT_WEIGHTS]
+        wet = [h for h in study["levels"] if h > 0]
+        dry = [h for h in study["levels"] if h <= 0]
+        if wet:
+            studies.append({**study, "levels": wet, "weights": [list(w) for w in UNIT_WEIGHTS]})
+        if dry:
+            studies.append({**study, "name": f"{study['name']}-dry", "levels": dry,
+                            "weights": [list(w) for w in UNIT_WEIGHTS[:2]]})  # fmt: skip
+    raw["study"] = studies
     if generations is not None:
         raw["cma"]["max_generations"] = generations
     parse_sweep(raw, where)
     return (f"# Single-criterion runs of {sweep} for warpwalk calibrate: each study's weights replaced by "
-            "(1,0,0), (0,1,0), (0,0,1).\n" + tomli_w.dumps(raw))  # fmt: skip
+            "(1,0,0), (0,1,0), (0,0,1); no (0,0,1) runs at level 0, where the drag is 0.\n" + tomli_w.dumps(raw))  # fmt: skip
 
 
 def calibration_norms(out) -> dict:
-    """Norms from the finished calibration in ``out``: "norms" {norm_energy, norm_accel, norm_drag},
+    """Norms from the finished calibration in ``out``: "norms" {norm_energy, norm_accel, norm_drag} (no
+    norm_drag for a grid without liquid),
     "runs" {norm: runs averaged}, "penalized" (runs whose best walk missed the speed or balance test)."""
     runs, best = read_sweep_dir(out)
     norms, counts = {}, {}
     for (norm, metric, _), unit in zip(NORMED, UNIT_WEIGHTS):
-        files = [best[r["name"]] for r in runs if r["weights"] == unit and r["name"] in best]
+        planned = [r for r in runs if r["weights"] == unit]
+        if not planned:  # a grid without liquid has no drag-only runs (see calibration_sweep)
+            continue
+        files = [best[r["name"]] for r in planned if r["name"] in best]
         if not files:
             raise UserError(f"{out}: no run optimizing {metric} alone has a best candidate yet")
         values = [f.metrics.get(f"{metric}_per_s") for f in files]
@@ -58,7 +72,7 @@ def calibration_norms(out) -> dict:
                 raise UserError(f"{f.path}: no metric {metric}_per_s (the objective must record it)")
         norms[norm], counts[norm] = float(np.mean(values)), len(values)
         if norms[norm] <= 0:
-            raise UserError(f"{out}: {metric} is 0 in every run optimizing it alone (no liquid?); cannot normalize")
+            raise UserError(f"{out}: {metric} is 0 in every run optimizing it alone; cannot normalize")
     penalized = sorted(f.run for f in best.values() if f.metrics.get("f_speed") or f.metrics.get("f_balance"))
     return {"norms": norms, "runs": counts, "penalized": penalized}
 
@@ -87,6 +101,8 @@ def calibrate(sweep, out, *, generations=None, resume=False, workers=None, sched
              f"candidates ({', '.join(f'{m}: {UNITS[m]}' for _, m, _ in NORMED)}).",
              f"# {len(result['penalized'])} of {sum(result['runs'].values())} runs' best walks missed the speed or "
              "balance test (more generations give better constants).",
+             *[f"# {n}: none (no liquid in the grid; the objective keeps its default)" for n, _, _ in NORMED
+               if n not in result["norms"]],
              "# Paste into a sweep's [problem] table."]  # fmt: skip
     norms_text = "\n".join(lines) + "\n" + tomli_w.dumps(result["norms"])
     atomic_write_text(out / NORMS_FILE, norms_text)

@@ -223,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_combine)
 
     k = sub.add_parser("calibrate", help="normalization constants of the objective (seed's procedure)", description=(
-        "Run the sweep's grid with single-criterion weights (1,0,0), (0,1,0), (0,0,1) into DIR (the derived "
+        "Run the sweep's grid with single-criterion weights (1,0,0), (0,1,0), (0,0,1) (at level 0, where the "
+        "drag is 0, only the first two) into DIR (the derived "
         "sweep is DIR/calibration.toml; checkpoints as optimize) and write DIR/norms.toml: each constant is the "
         "mean over the runs that optimize its term alone of that term per second at the run's best candidate. "
         "Paste its norm_energy, norm_accel and norm_drag lines into a sweep's [problem] table; without them "
