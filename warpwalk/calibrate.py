@@ -3,9 +3,9 @@ issue 6 item 2), instead of the cheap default ``warpwalk.objective.NORMS``.
 
 The sweep's grid is run again with each study's weights replaced by the single criteria (1,0,0),
 (0,1,0) and (0,0,1) (at level 0, where the drag is 0, only the first two): ``DIR/calibration.toml``,
-run into DIR by the sweep engine (resumable with ``resume``). Each constant is then the mean, over the runs that optimize its term alone, of that
-term's raw value per second of the evaluation window at the run's best candidate (the objective's
-``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds the three constants, to be pasted into a
+run into DIR by the sweep engine (resumable with ``resume``). Each constant is then the mean, over
+the runs that optimize its term alone, of that term's raw value per second of the evaluation window
+at the run's best candidate (the objective's ``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds the three constants, to be pasted into a
 sweep's ``[problem]`` table.
 """
 
@@ -54,9 +54,9 @@ def calibration_sweep(sweep, generations: int | None, where: str) -> str:
 
 
 def calibration_norms(out) -> dict:
-    """Norms from the finished calibration in ``out``: "norms" {norm_energy, norm_accel, norm_drag} (no
-    norm_drag for a grid without liquid),
-    "runs" {norm: runs averaged}, "penalized" (runs whose best walk missed the speed or balance test)."""
+    """Norms from the finished calibration in ``out``: "norms" {norm_energy, norm_accel, norm_drag}
+    (no norm_drag for a grid without liquid), "runs" {norm: runs averaged}, "penalized" (runs whose
+    best walk missed the speed or balance test)."""
     runs, best = read_sweep_dir(out)
     norms, counts = {}, {}
     for (norm, metric, _), unit in zip(NORMED, UNIT_WEIGHTS):
