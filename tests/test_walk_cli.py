@@ -8,7 +8,7 @@ from conftest import run_cli
 
 DOCUMENTED_KEYS = {
     "fell", "failed", "mean_speed", "speed_error", "steps", "unstable_steps", "max_stance_slip_m", "energy",
-    "drag", "delta", "converged", "sim_seconds", "wall_seconds", "realtime_factor",
+    "drag", "delta", "end_speed_error", "converged", "sim_seconds", "wall_seconds", "realtime_factor",
 }  # fmt: skip
 
 
@@ -20,6 +20,7 @@ def test_walk_json_in_water_writes_usd(tmp_path):
     assert DOCUMENTED_KEYS <= s.keys()
     assert s["sim_seconds"] == pytest.approx(3.0, abs=1e-3) and s["level"] == 0.5 and not s["fell"]
     assert s["drag"] > 0 and s["steps"] >= 3
+    assert not s["converged"]  # 1 s after the warm-up is too short a tail to call converged
     from pxr import Usd
 
     stage = Usd.Stage.Open(str(usd))
