@@ -67,6 +67,17 @@ def test_penalties():
     assert f(fell=[True], speed_error=[1.0]) == pytest.approx(10.0 + 1e10 + 1e15)
 
 
+def test_penalty_notes():
+    cell = {"speed": 0.5}
+    assert O.penalty_notes(cell, {"f_speed": 0.0, "f_balance": 0.0, "mean_speed": 0.5}) == []
+    assert O.penalty_notes(cell, {"f_speed": 1e10, "f_balance": 0.0, "mean_speed": 0.52}) == [
+        "speed penalty: mean speed 0.520 m/s, 4.0 % off (> 1 %)"]
+    assert O.penalty_notes(cell, {"f_speed": 0.0, "f_balance": 1e15, "fell": 0.0, "unstable_steps": 2.0}) == [
+        "balance penalty: 2 unstable steps"]
+    assert O.penalty_notes(cell, {"f_balance": 1e15, "fell": 1.0}) == ["balance penalty: fell"]
+    assert O.penalty_notes(cell, {"distance": 1.0}) == []  # another objective's metrics
+
+
 def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):
     """One step of the walking kernel from (q0, qd0) with the warm-up off: (metrics, data)."""
     state, data = State(model, q0, qd0), make_data(model, 1)

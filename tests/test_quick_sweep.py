@@ -53,6 +53,9 @@ def test_kill_9_mid_generation_and_resume_gives_the_same_result(quick, tmp_path)
     r = run_cli("optimize", "--sweep", str(QUICK), "--out", str(out), "--resume", timeout=1200)
     assert r.returncode == 0, r.stderr
     assert outputs(out) == outputs(quick)
+    for line in r.stdout.splitlines()[1:]:  # each run's best; a penalty in it is named
+        fitness = float(line.split("best fitness ")[1].split(";")[0])
+        assert ("speed penalty: mean speed" in line) == (1e10 <= fitness < 1e15), line
 
 
 def test_best_parameters_replay_without_falling(quick):

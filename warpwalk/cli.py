@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from .errors import UserError
 
@@ -48,14 +49,21 @@ def _cmd_optimize(args) -> int:
     _check_workers(args)
     summary = run_sweep(args.sweep, args.out, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
                         seed=args.seed, progress=sys.stderr.isatty())  # fmt: skip
-    print(json.dumps(summary, indent=1) if args.json else _format_sweep(summary))
+    print(json.dumps(summary, indent=1) if args.json else _format_sweep(summary, args.out))
     return 0
 
 
-def _format_sweep(summary: dict) -> str:
+def _format_sweep(summary: dict, out) -> str:
+    """One line per run: its best fitness, and what a penalty in it stands for (walking objective)."""
+    from .objective import penalty_notes
+
     lines = [f"sweep {summary.get('name', '')}: {len(summary.get('runs', []))} runs"]
     for r in summary.get("runs", []):
-        lines.append(f"  {r.get('name')}: best fitness {r.get('best_fitness')}")
+        line = f"  {r.get('name')}: best fitness {r.get('best_fitness')}"
+        if r.get("best_file"):
+            best = json.loads((Path(out) / r["best_file"]).read_text())
+            line += "".join(f"; {n}" for n in penalty_notes(best["cell"], best.get("metrics", {})))
+        lines.append(line)
     return "\n".join(lines)
 
 

@@ -120,6 +120,19 @@ def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[
             "f_balance": balance, **raw}  # fmt: skip
 
 
+def penalty_notes(cell: dict, metrics: dict) -> list[str]:
+    """Why a candidate's fitness carries the speed or balance penalty, from its recorded metrics
+    (none for another objective's metrics)."""
+    notes = []
+    if metrics.get("f_speed") and "mean_speed" in metrics:
+        off = abs(metrics["mean_speed"] - cell["speed"]) / abs(cell["speed"])
+        notes.append(f"speed penalty: mean speed {metrics['mean_speed']:.3f} m/s, {100 * off:.1f} % off (> 1 %)")
+    if metrics.get("f_balance"):
+        notes.append("balance penalty: " + ("fell" if metrics.get("fell") else
+                                            f"{metrics.get('unstable_steps', 0):.0f} unstable steps"))  # fmt: skip
+    return notes
+
+
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     """Walk every row of X in its cell's liquid level at its speed; the objective and its terms."""
     model, ctrl = problem_controller(problem)
