@@ -20,7 +20,8 @@ def test_walk_json_in_water_writes_usd(tmp_path):
     assert DOCUMENTED_KEYS <= s.keys()
     assert s["sim_seconds"] == pytest.approx(3.0, abs=1e-3) and s["level"] == 0.5 and not s["fell"]
     assert s["drag"] > 0 and s["steps"] >= 3
-    assert not s["converged"]  # 1 s after the warm-up is too short a tail to call converged
+    assert s["end_window_s"] == pytest.approx(1.0, abs=1e-3)  # 3 s walk, 2 s warm-up
+    assert not s["converged"]  # too short a tail to call converged
     from pxr import Usd
 
     stage = Usd.Stage.Open(str(usd))

@@ -149,6 +149,7 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
         "speed_error": float(m["speed_error"]),
         "mean_coronal_speed": float(m["mean_coronal_speed"]),
         "end_speed_error": float(end_error),
+        "end_window_s": float(span),
         "converged": bool(end_error <= CONVERGED and not m["fell"] and span > 0.5 * CONVERGED_WINDOW),
         "steps": int(m["steps"]),
         "unstable_steps": int(m["unstable_steps"]),
@@ -176,7 +177,7 @@ def format_summary(s: dict) -> str:
     return "\n".join([
         f"{state}: {s['sim_seconds']:.1f} s simulated in {s['wall_seconds']:.2f} s ({s['realtime_factor']:.0f}x real time)",
         f"speed {s['mean_speed']:.3f} m/s (desired {s['desired_speed']:.3f}): error {100 * s['speed_error']:.2f} % after "
-        f"the warm-up, {100 * s['end_speed_error']:.2f} % over the last {CONVERGED_WINDOW:.0f} s "
+        f"the warm-up, {100 * s['end_speed_error']:.2f} % over the last {s['end_window_s']:.1f} s "
         f"({'converged' if s['converged'] else 'not converged'}); {s['steps']} steps, {s['unstable_steps']} unstable",
         f"largest stance-foot slide in a step: {1000 * s['max_stance_slip_m']:.1f} mm; IPM offset {s['delta']:+.3f} m",
         f"energy {s['energy']:.0f} N m s, drag torques {s['drag']:.1f} N m s; liquid level {s['level']:.2f} m",
