@@ -5,8 +5,8 @@ The sweep's grid is run again with each study's weights replaced by the single c
 (0,1,0) and (0,0,1) (at level 0, where the drag is 0, only the first two): ``DIR/calibration.toml``,
 run into DIR by the sweep engine (resumable with ``resume``). Each constant is then the mean, over
 the runs that optimize its term alone, of that term's raw value per second of the evaluation window
-at the run's best candidate (the objective's ``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds the three constants, to be pasted into a
-sweep's ``[problem]`` table.
+at the run's best candidate (the objective's ``<metric>_per_s`` metrics). ``DIR/norms.toml`` holds
+the constants, to be pasted into a sweep's ``[problem]`` table.
 """
 
 from __future__ import annotations

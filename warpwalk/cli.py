@@ -56,13 +56,14 @@ def _cmd_optimize(args) -> int:
 def _format_sweep(summary: dict, out) -> str:
     """One line per run: its best fitness, and what a penalty in it stands for (walking objective)."""
     from .objective import penalty_notes
+    from .replay import load_params
 
     lines = [f"sweep {summary.get('name', '')}: {len(summary.get('runs', []))} runs"]
     for r in summary.get("runs", []):
         line = f"  {r.get('name')}: best fitness {r.get('best_fitness')}"
         if r.get("best_file"):
-            best = json.loads((Path(out) / r["best_file"]).read_text())
-            line += "".join(f"; {n}" for n in penalty_notes(best["cell"], best.get("metrics", {})))
+            best = load_params(Path(out) / r["best_file"])
+            line += "".join(f"; {n}" for n in penalty_notes(best.cell, best.metrics or {}))
         lines.append(line)
     return "\n".join(lines)
 

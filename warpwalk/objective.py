@@ -55,6 +55,7 @@ NORMS = {"norm_energy": 264.0, "norm_accel": 262.0, "norm_drag": 32.0}
 # (normalization constant, walk metric, objective term) in the order of the weights (alpha, beta, gamma)
 NORMED = (("norm_energy", "energy", "f_energ"), ("norm_accel", "accel", "f_acc"), ("norm_drag", "drag", "f_drag"))
 SPEED_PENALTY = 1e10
+SPEED_TOLERANCE = 0.01  # relative mean-speed error beyond which SPEED_PENALTY applies
 BALANCE_PENALTY = 1e15
 DELTA_MAX = 0.09
 
@@ -114,7 +115,7 @@ def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[
     normed = {term: raw[f"{metric}_per_s"] / norms[norm] for norm, metric, term in NORMED}
     penalty = 1.0 + 0.1 * np.minimum(np.abs(metrics["mean_delta"]), DELTA_MAX) / DELTA_MAX
     base = sum(w * normed[term] for w, (_, _, term) in zip(weights, NORMED)) * penalty
-    speed = np.where(metrics["speed_error"] > 0.01, SPEED_PENALTY, 0.0)
+    speed = np.where(metrics["speed_error"] > SPEED_TOLERANCE, SPEED_PENALTY, 0.0)
     balance = np.where((metrics["unstable_steps"] > 0) | metrics["fell"], BALANCE_PENALTY, 0.0)
     return {"fitness": base + speed + balance, **normed, "delta_factor": penalty, "f_speed": speed,
             "f_balance": balance, **raw}  # fmt: skip
@@ -126,7 +127,7 @@ def penalty_notes(cell: dict, metrics: dict) -> list[str]:
     notes = []
     if metrics.get("f_speed") and "mean_speed" in metrics:
         off = abs(metrics["mean_speed"] - cell["speed"]) / abs(cell["speed"])
-        notes.append(f"speed penalty: mean speed {metrics['mean_speed']:.3f} m/s, {100 * off:.1f} % off (> 1 %)")
+        notes.append(f"speed penalty: mean speed {metrics['mean_speed']:.3f} m/s, {100 * off:.1f} % off (> {100 * SPEED_TOLERANCE:g} %)")
     if metrics.get("f_balance"):
         notes.append("balance penalty: " + ("fell" if metrics.get("fell") else
                                             f"{metrics.get('unstable_steps', 0):.0f} unstable steps"))  # fmt: skip
