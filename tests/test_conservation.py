@@ -11,32 +11,10 @@ import pytest
 import warpwalk as ww
 from conftest import random_states, variant
 from warpwalk.character import LimitConfig
+from warpwalk.dynamics import momentum, quat_rotate
 
 DTS = (5e-4, 2.5e-4)
 NO_LIMITS = LimitConfig(stiffness=0.0, damping=0.0)  # limit springs are conservative, but their dampers are not
-
-
-def _rotations(quat):
-    w, x, y, z = np.moveaxis(quat, -1, 0)
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        -2,
-    )
-
-
-def momenta(model, q, qd):
-    """Total linear momentum [kg m/s] and angular momentum about the world origin [kg m^2/s]."""
-    fk = ww.forward_kinematics(model, q, qd)
-    m = model.body_mass.numpy()
-    R = _rotations(fk["quat"])
-    Iw = R @ (model.body_inertia.numpy()[None, :, :, None] * np.swapaxes(R, -1, -2))
-    spin = (Iw @ fk["omega"][..., None])[..., 0]
-    lin = m[None, :, None] * fk["vel"]
-    return lin.sum(1), (spin + np.cross(fk["pos"], lin)).sum(1)
 
 
 def energy(model, q, qd):
@@ -45,6 +23,18 @@ def energy(model, q, qd):
     fk = ww.forward_kinematics(model, q)
     pe = -(model.body_mass.numpy()[None] * (fk["pos"] @ np.asarray(model.config.gravity))).sum(1)
     return 0.5 * np.einsum("ni,nij,nj->n", qd, M, qd) + pe
+
+
+def test_momentum_is_the_root_rows_of_M_qd(model):
+    # the free root's rows of the generalized momentum M qd: P (world axes) and L about the root
+    # origin (root axes); and L moves with the reference point as L_a = L_o - a x P
+    q, qd, _ = random_states(model, 20, np.random.default_rng(5))
+    h = np.einsum("nij,nj->ni", ww.mass_matrix(model, q), qd)
+    P, L = momentum(model, q, qd, point=q[:, 0:3])
+    np.testing.assert_allclose(P, h[:, 0:3], rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(quat_rotate(q[:, 3:7] * [1, -1, -1, -1], L), h[:, 3:6], rtol=1e-12, atol=1e-10)
+    _, L0 = momentum(model, q, qd)
+    np.testing.assert_allclose(L, L0 - np.cross(q[:, 0:3], P), rtol=1e-12, atol=1e-10)
 
 
 def _drifts(run):
@@ -65,7 +55,7 @@ def test_momentum_conserved_under_internal_torques():
         m = variant(gravity=(0.0, 0.0, 0.0), timestep=dt, joint_limits=NO_LIMITS)
         steps = int(round(2.0 / dt))
         r = ww.simulate(m, q0, qd0, steps=steps, tau=tau, q_target=target, kp=2.0, kd=0.0, record_every=steps // 20)
-        P, L = momenta(m, r.frames_q[:, 0], r.frames_qd[:, 0])
+        P, L = momentum(m, r.frames_q[:, 0], r.frames_qd[:, 0])
         assert np.abs(r.frames_qd).max() > 1.0  # the joints really moved
         return np.abs(P - P[0]).max() / np.abs(P[0]).max(), np.abs(L - L[0]).max() / np.abs(L[0]).max()
 

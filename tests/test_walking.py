@@ -58,6 +58,7 @@ def test_water_grid_60s(water, i):
     v, _ = GRID[i]
     assert not water["fell"][i] and not water["failed"][i]
     assert water["speed_error"][i] < 0.01, f"mean speed {water['mean_speed'][i]:.4f} vs {v}"
+    assert water["max_stance_slip"][i] < 0.01  # SPEC 10: slip per step well under 1 cm
 
 
 def test_water_grid_batch_equals_single_runs(model, ctrl):

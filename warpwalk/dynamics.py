@@ -74,6 +74,25 @@ def forward_kinematics(model: Model, q, qd=None) -> dict[str, np.ndarray]:
     return body_frames(data, q=qw)
 
 
+def quat_rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors v (..., 3) rotated by unit quaternions (w, x, y, z) (..., 4)."""
+    w, u = quat[..., :1], quat[..., 1:]
+    t = 2 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def momentum(model: Model, q, qd, point=None) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-character linear momentum P [kg m/s] and angular momentum L [kg m^2/s] about ``point``
+    ((N, 3) or (3,) [m]; default the world origin), world axes, each (N, 3)."""
+    fk = forward_kinematics(model, q, qd)
+    quat, inertia = fk["quat"], model.body_inertia.numpy()  # principal, body axes
+    conj = quat * np.array([1.0, -1.0, -1.0, -1.0])
+    spin = quat_rotate(quat, inertia * quat_rotate(conj, fk["omega"]))
+    lin = model.body_mass.numpy()[None, :, None] * fk["vel"]
+    arm = fk["pos"] - (0.0 if point is None else np.asarray(point, float).reshape(-1, 1, 3))
+    return lin.sum(1), (spin + np.cross(arm, lin)).sum(1)
+
+
 def body_frames(data, q) -> dict[str, np.ndarray]:
     """Body CoM poses and velocities from kinematics scratch (see forward_kinematics)."""
     pos = data.body_pos.numpy()

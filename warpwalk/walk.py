@@ -15,7 +15,7 @@ import warp as wp
 
 from .balls import NO_BALLS, BallThrows, ball_arrays
 from .controller import Controller
-from .dynamics import forward_kinematics
+from .dynamics import forward_kinematics, quat_rotate
 from .kernels import dynamics_api
 from .kernels import walk as K
 from .kernels.walk_types import NUM_ROLES, CommandArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
@@ -53,12 +53,6 @@ def _struct(cls, **arrays):
     return s
 
 
-def _rotate(quat_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
-    w, u = quat_wxyz[..., :1], quat_wxyz[..., 1:]
-    t = 2 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
 def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule], n: int):
     """Start of every walk: the standing pose, rotating rigidly about the left (first stance) ankle so
     that the COM moves at the commanded speed forward and at ``lateral_speed`` toward the stance foot,
@@ -69,7 +63,7 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
     com = (fk["pos"][0] * mass[:, None]).sum(0) / mass.sum()
     foot = ctrl.arrays.role_body.numpy()[11, 0]  # STANCE_Ankle at left stance
     parent = model.body_parent.numpy()[foot]
-    ankle = fk["pos"][0, parent] + _rotate(fk["quat"][0, parent], model.body_anchor_parent.numpy()[foot])
+    ankle = fk["pos"][0, parent] + quat_rotate(fk["quat"][0, parent], model.body_anchor_parent.numpy()[foot])
     r = com - ankle
     qd = np.zeros((n, model.nv))
     for i in range(n):
@@ -77,7 +71,7 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
         v = np.array([LATERAL_SPEED + c[1], 0.0, START_SPEED_FRACTION * c[0]])
         omega = np.cross(r, v) / (r @ r)
         qd[i, 0:3] = np.cross(omega, q[0:3] - ankle)
-        qd[i, 3:6] = _rotate(q[3:7] * np.array([1, -1, -1, -1]), omega)  # body frame
+        qd[i, 3:6] = quat_rotate(q[3:7] * np.array([1, -1, -1, -1]), omega)  # body frame
     return np.tile(q, (n, 1)), qd
 
 
