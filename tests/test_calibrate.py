@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import tomllib
 
 import numpy as np
@@ -81,7 +82,9 @@ def test_resume_and_refusals(calibration, capsys):
     assert_one_line_error(capsys, "holds another calibration", *args, "--resume", "--generations", "2")
     assert_one_line_error(capsys, "--generations: must be >= 1", *args, "--generations", "0")
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
-    code, printed, _ = run_main(capsys, *args, "--resume")  # finished: nothing left to run, same norms
+    respelled = os.path.join(os.path.dirname(sweep), ".", os.path.basename(sweep))  # the same sweep file
+    code, printed, _ = run_main(capsys, "calibrate", "--sweep", respelled, "--out", out, "--workers", "1", "--resume")
+    # finished: nothing left to run, same norms
     assert code == 0 and printed.endswith(f"wrote {out / NORMS_FILE}\n") and "norm_energy = " in printed
     assert (out / HISTORY).read_bytes() == before[out / HISTORY]
     assert (out / NORMS_FILE).read_bytes() == before[out / NORMS_FILE]

@@ -25,8 +25,9 @@ def knot_offset(speed: float, level: float, weights) -> float:
     return 0.1 * speed + 0.2 * level + 0.01 * weights[0]
 
 
-def write_sweep(d: Path, ctrl, cells) -> Path:
-    """A sweep directory with config.json and one best file per (speed, level, weights) of ``cells``."""
+def write_sweep(d: Path, ctrl, cells, replay: dict | None = None) -> Path:
+    """A sweep directory with config.json and one best file per (speed, level, weights) of ``cells``
+    (with the objective's ``replay`` settings if given)."""
     (d / "best").mkdir(parents=True)
     names = parameter_names(ctrl)
     runs = []
@@ -34,7 +35,8 @@ def write_sweep(d: Path, ctrl, cells) -> Path:
         cell = {"name": f"r_L{level}_V{speed}_w{weights[0]}", "speed": speed, "level": level, "weights": weights}
         values = [ctrl.knot_value[ctrl.curve_names.index(n.split("[")[0]), int(n[:-1].split("[")[1])]
                   + knot_offset(speed, level, weights) for n in names]  # fmt: skip
-        (d / "best" / f"{cell['name']}.json").write_text(json.dumps({"names": names, "values": values, "cell": cell}))
+        best = {"names": names, "values": values, "cell": cell, **({"replay": replay} if replay else {})}
+        (d / "best" / f"{cell['name']}.json").write_text(json.dumps(best))
         runs.append(cell)
     (d / "config.json").write_text(json.dumps({"runs": runs}))
     return d
@@ -104,3 +106,23 @@ def test_repeated_cells_and_bad_arguments(sweeps, tmp_path, capsys):
     assert_one_line_error(capsys, "not a sweep directory", "combine", tmp_path, "--out", out)
     combine([slow], out)
     assert_one_line_error(capsys, "already has [[variant]] tables", "combine", slow, "--out", out, "--base", out)
+
+
+def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
+    """The sweep's evaluations walk with the manual swing trajectory (its curves are optimized): the
+    combined controller turns it on; runs of another controller or other settings are refused."""
+    replay = {"controller": None, "duration": 2.0, "warmup": 1.0, "manual_swing": True}
+    d = write_sweep(tmp_path / "manual", ctrl, [(0.5, h, F361) for h in LEVELS], replay)
+    out = tmp_path / "combined.toml"
+    combine([d], out)
+    assert load_controller_config(out).swing.manual and not load_controller_config().swing.manual
+    base = default_controller_path().read_text().rstrip("\n").split("\n")
+    changed = [(a, b) for a, b in zip(base, out.read_text().split("\n")) if a != b]
+    assert len(changed) == 1 and changed[0][1].startswith("manual = true"), changed
+    other = write_sweep(tmp_path / "other", ctrl, [(0.5, h, F361) for h in LEVELS], {**replay, "controller": "x.toml"})
+    with pytest.raises(UserError, match=r"optimized on the controller x.toml; give it as --base"):
+        combine([other], tmp_path / "c2.toml")
+    mixed = write_sweep(tmp_path / "mixed", ctrl, [(0.3, h, F361) for h in LEVELS], {**replay, "duration": 3.0})
+    with pytest.raises(UserError, match=r"replay settings differ"):
+        combine([d, mixed], tmp_path / "c3.toml")
+    assert not (tmp_path / "c2.toml").exists() and not (tmp_path / "c3.toml").exists()

@@ -46,6 +46,24 @@ def metrics(**kw):
 NORMS = {"norm_energy": 130.0, "norm_accel": 160.0, "norm_drag": 40.0}
 
 
+def test_problem_settings_are_checked():
+    with pytest.raises(ww.UserError, match=r"problem.duration: a walk of 2 s ends within its warm-up \(2 s\)"):
+        O.replay_settings({"duration": 2.0, "warmup": 2.0})
+    with pytest.raises(ww.UserError, match=r"problem.duration: must be a number >= 0, got 'abc'"):
+        O.replay_settings({"duration": "abc", "warmup": 1.0})
+    with pytest.raises(ww.UserError, match=r"problem.warmup: missing"):
+        O.replay_settings({"duration": 6.0})
+    with pytest.raises(ww.UserError, match=r"problem.density: must be a number >= 0, got -1"):
+        O.replay_settings({"duration": 6.0, "warmup": 2.0, "density": -1})
+
+
+def test_a_walk_within_its_warm_up_measures_no_speed(model, ctrl):
+    # a 1 s walk with the controller's 2 s warm-up: no window, so no speed and no speed error
+    # (0 would read as a perfect walk)
+    m = ww.run_walks(model, ctrl, duration=1.0).metrics
+    assert np.isnan(m["mean_speed"][0]) and np.isnan(m["speed_error"][0]) and m["speed_window"][0] == 0.0
+
+
 def test_objective_terms_by_hand():
     # window 2 s: every term is 1 per second of its norm: f_energ = 260 / (130 x 2) = 1, etc.
     t = O.objective_terms(metrics(), (3.0, 6.0, 1.0), NORMS, 2.0)
@@ -65,6 +83,19 @@ def test_penalties():
     assert f(speed_error=[0.0101]) == pytest.approx(10.0 + 1e10)
     assert f(unstable_steps=[1]) == pytest.approx(10.0 + 1e15)
     assert f(fell=[True], speed_error=[1.0]) == pytest.approx(10.0 + 1e10 + 1e15)
+    assert f(failed=[True]) == np.inf  # the sweep's failed simulation
+    assert f(speed_error=[np.nan]) == pytest.approx(10.0 + 1e10)  # no speed measured
+
+
+def test_a_walk_that_goes_non_finite_is_a_failed_simulation(model, ctrl):
+    # one knot NaN: the walk fails in its warm-up with all-zero metrics, which must not score 0
+    names = O.parameter_names(ctrl)
+    x0 = O.space({"duration": 3.0, "warmup": 2.0}, {})["x0"]
+    knots, params = ctrl.decode(names, np.stack([x0, np.where(np.arange(x0.size) == 0, np.nan, x0)]))
+    m = ww.run_walks(model, ctrl, duration=3.0, knot_values=knots, params=params).metrics
+    assert list(m["failed"]) == [False, True]
+    fitness = O.objective_terms(m, (3.0, 6.0, 1.0), O.NORMS, 1.0)["fitness"]
+    assert fitness[0] < 1e10 and fitness[1] == np.inf
 
 
 def test_penalty_notes():
@@ -75,6 +106,8 @@ def test_penalty_notes():
     assert O.penalty_notes(cell, {"f_speed": 0.0, "f_balance": 1e15, "fell": 0.0, "unstable_steps": 2.0}) == [
         "balance penalty: 2 unstable steps"]
     assert O.penalty_notes(cell, {"f_balance": 1e15, "fell": 1.0}) == ["balance penalty: fell"]
+    assert O.penalty_notes(cell, {"f_balance": 1e15, "fell": 0.0, "failed": 1.0}) == [
+        "balance penalty: failed (non-finite state)"]
     assert O.penalty_notes(cell, {"distance": 1.0}) == []  # another objective's metrics
 
 

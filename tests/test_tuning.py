@@ -8,7 +8,7 @@ from warpwalk import tuning
 
 def walks(**kw):
     """Metrics of one candidate over two scenarios, a clean walk unless overridden."""
-    base = dict(fell=[False, False], fall_time=[-1.0, -1.0], speed_error=[0.0, 0.0], max_stance_slip=[0.001, 0.001],
+    base = dict(fell=[False, False], failed=[False, False], fall_time=[-1.0, -1.0], speed_error=[0.0, 0.0], max_stance_slip=[0.001, 0.001],
                 unstable_steps=[0, 0], delta=[0.0, 0.0])  # fmt: skip
     base.update(kw)
     return {k: np.array([v]) for k, v in base.items()}
@@ -21,6 +21,9 @@ def test_fitness_terms_by_hand():
     assert tuning.robustness_fitness(walks(unstable_steps=[3, 50], delta=[-0.09, 0.045]), 12.0) == pytest.approx([23 + 3])
     # a fall at 3 s of 12: 100 (1 + 9/12), and the speed term at its cap
     assert tuning.robustness_fitness(walks(fell=[True, False], fall_time=[3.0, -1.0]), 12.0) == pytest.approx([175.0 + 20.0])
+    # a walk that went non-finite: the worst fall, and every other term at its cap, whatever its metrics
+    nan = walks(failed=[True, False], speed_error=[np.nan, 0.0], max_stance_slip=[np.nan, 0.001], delta=[np.nan, 0.0])
+    assert tuning.robustness_fitness(nan, 12.0) == pytest.approx([200.0 + 20.0 + 20.0 + 2.0])
 
 
 def test_evaluate_walks_every_scenario(model):

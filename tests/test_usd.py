@@ -10,6 +10,7 @@ import warpwalk as ww
 from warpwalk import usd_export
 from warpwalk.poses import axis_angle_quat, standing_pose
 from warpwalk.recording import record_frames
+from warpwalk.state import BALL_PARKED
 from warpwalk.usd_export import export_usd
 
 RECORD_EVERY = 33  # physics steps per frame: ~60 fps at dt = 5e-4 s
@@ -111,6 +112,23 @@ def test_ball_animation(stage, recording):
         assert_animated(stage, f"/World/Balls/ball_{k}", recording.ball_pos[:, k], recording.ball_quat[:, k])
         (sphere,) = stage.GetPrimAtPath(f"/World/Balls/ball_{k}").GetChildren()
         np.testing.assert_allclose(UsdGeom.Boundable(sphere).GetExtentAttr().Get(), [[-radius] * 3, [radius] * 3])
+
+
+def test_ball_waits_invisible_until_its_launch(model, tmp_path):
+    # before its launch a ball is parked far away: hidden in the file, held at its launch point, and
+    # left out of the ground's size
+    rec = make_recording(model)
+    rec.ball_pos[:10, 1] = BALL_PARKED
+    stage = written_stage(model, rec, tmp_path / "balls.usda")
+    ball = stage.GetPrimAtPath("/World/Balls/ball_1")
+    visibility = UsdGeom.Imageable(ball).GetVisibilityAttr()
+    assert [visibility.Get(k) for k in (0, 9, 10, rec.frames - 1)] == ["invisible", "invisible", "inherited", "inherited"]
+    assert UsdGeom.Imageable(stage.GetPrimAtPath("/World/Balls/ball_0")).GetVisibilityAttr().Get(0) == "inherited"
+    translate = ball.GetAttribute("xformOp:translate")
+    for k in (0, 9):
+        np.testing.assert_allclose(translate.Get(k), rec.ball_pos[10, 1])
+    lo, hi = np.array(UsdGeom.Mesh(stage.GetPrimAtPath("/World/Ground")).GetExtentAttr().Get())
+    assert np.abs(np.concatenate([lo, hi])).max() < 10.0
 
 
 def key_points(shape):

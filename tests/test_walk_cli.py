@@ -8,7 +8,7 @@ from conftest import run_cli
 
 DOCUMENTED_KEYS = {
     "fell", "failed", "mean_speed", "speed_error", "steps", "unstable_steps", "max_stance_slip_m", "energy",
-    "drag", "delta", "end_speed_error", "converged", "sim_seconds", "wall_seconds", "realtime_factor",
+    "drag", "delta", "speed_window_s", "end_speed_error", "converged", "sim_seconds", "wall_seconds", "realtime_factor",
 }  # fmt: skip
 
 
@@ -21,6 +21,7 @@ def test_walk_json_in_water_writes_usd(tmp_path):
     assert s["sim_seconds"] == pytest.approx(3.0, abs=1e-3) and s["level"] == 0.5 and not s["fell"]
     assert s["drag"] > 0 and s["steps"] >= 3
     assert s["end_window_s"] == pytest.approx(1.0, abs=1e-3)  # 3 s walk, 2 s warm-up
+    assert s["speed_window_s"] == pytest.approx(1.0, abs=1e-3)
     assert not s["converged"]  # too short a tail to call converged
     from pxr import Usd
 
@@ -39,6 +40,10 @@ def test_walk_json_in_water_writes_usd(tmp_path):
         (["--balls", "-2"], "balls"),
         (["--params", "no/such/file.json"], "no such file"),
         (["--usd", "out.obj"], "extension"),
+        (["--window", "-1"], "--window"),
+        (["--fps", "nan"], "--fps"),
+        (["--fps", "4000"], "one frame per physics step"),
+        (["--speed", "0.5"], "ends within its warm-up"),  # the 1 s walk
     ],
 )
 def test_bad_walk_input_one_line_exit_2(tmp_path, args, needle):
@@ -47,3 +52,9 @@ def test_bad_walk_input_one_line_exit_2(tmp_path, args, needle):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("warpwalk: error:") and needle in lines[0], lines
     assert r.stdout == ""
+
+
+def test_output_that_is_a_directory_is_refused_before_walking(tmp_path):
+    (tmp_path / "walk.usda").mkdir()
+    r = run_cli("walk", "--duration", "3", "--usd", str(tmp_path / "walk.usda"))
+    assert r.returncode == 2 and r.stderr.strip() == f"warpwalk: error: {tmp_path / 'walk.usda'}: is a directory, expected a file name"

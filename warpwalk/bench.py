@@ -160,8 +160,8 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
     """
     if not candidates or min(candidates) < 1:
         raise UserError(f"bench: candidates must be >= 1, got {list(candidates)}")
-    if not duration > 0:
-        raise UserError(f"bench: duration must be > 0, got {duration}")
+    if not 0 < duration < math.inf:
+        raise UserError(f"bench: duration must be a positive finite number, got {duration}")
     if threads is not None and threads < 1:
         raise UserError(f"bench: threads must be >= 1, got {threads}")
     if repeat < 1:

@@ -88,7 +88,8 @@ def calibrate(sweep, out, *, generations=None, resume=False, workers=None, sched
     if (out / HISTORY).exists():
         if not resume:
             raise UserError(f"{out}: already holds a calibration; pass --resume to continue it or choose another --out")
-        if not config.is_file() or config.read_text() != text:
+        # the first line names the sweep as it was given; the runs below it must be the same
+        if not config.is_file() or config.read_text().split("\n", 1)[-1] != text.split("\n", 1)[-1]:
             raise UserError(f"{out}: holds another calibration (other --sweep or --generations); resume with the "
                             "original ones or choose another --out")  # fmt: skip
     else:

@@ -271,6 +271,10 @@ def main(argv: list[str] | None = None) -> int:
         msg = str(e).splitlines()[0] if str(e) else "invalid input"
         print(f"warpwalk: error: {msg}", file=sys.stderr)
         return 2
+    except OSError as e:  # a file that cannot be written or read (disk full, permissions, ...)
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"warpwalk: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("warpwalk: interrupted", file=sys.stderr)
         return 130

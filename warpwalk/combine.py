@@ -10,12 +10,14 @@ phases. The variants must form a full grid speeds x levels. The seed's two rules
 - the last key of the pelvis-torso trajectory follows theta_d = 0.4623 h - 0.0156 [rad]: applied
   by the kernels from the base's ``[combiner]`` table whenever variants exist, so not written here.
 
-The output is the base controller file's text followed by the variant tables, written atomically
-after it has been loaded back as a controller.
+The output is the base controller file's text followed by the variant tables, with the swing mode
+(``[swing] manual``) the runs were optimized in, written atomically after it has been loaded back as
+a controller. The runs must share their replay settings and have used the base controller.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +28,7 @@ from .errors import UserError
 from .files import atomic_path
 from .model import load_character
 from .objective import OPTIMIZED_CURVES
-from .replay import read_sweep_dir
+from .replay import read_sweep_dir, shared_replay
 
 DEFAULT_WEIGHTS = (3.0, 6.0, 1.0)
 SWING_ANKLE_LEVEL = 0.25  # m: the swing ankle is the mean of the levels at or above this
@@ -53,9 +55,10 @@ def _best_by_cell(dirs, weights) -> tuple[dict, set]:
     return found, planned
 
 
-def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> list[dict]:
+def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> tuple[list[dict], dict]:
     """The [[variant]] tables (speed [m/s], level [m], knots {curve: values}) of the runs with
-    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``."""
+    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``; and the replay
+    settings those runs share."""
     found, planned = _best_by_cell(dirs, tuple(float(w) for w in weights))
     if not planned:
         raise UserError(f"no run with weights {_weights(weights)} in {', '.join(map(str, dirs))}")
@@ -76,7 +79,25 @@ def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> list[d
                 k[ankle] = np.mean(deep, axis=0)
             values = {c: k[i, : ctrl.knot_count[i]].tolist() for c, i in curves}
             variants.append({"speed": s, "level": h, "knots": values})
-    return variants
+    return variants, shared_replay(list(found.values()), "combine the runs of one objective")
+
+
+def _same_file(a, b) -> bool:
+    return Path(a).resolve() == Path(b).resolve()
+
+
+def _with_swing_mode(base: Path, manual: bool) -> str:
+    """The text of controller file ``base`` with its ``[swing]`` table's ``manual`` set to ``manual``."""
+    lines = base.read_text().split("\n")
+    table = None
+    for i, line in enumerate(lines):
+        header = re.match(r"\[\[?\s*([\w.]+)\s*\]\]?\s*(#.*)?$", line)
+        if header:
+            table = header.group(1)
+        elif table == "swing" and re.match(r"manual\s*=", line):
+            lines[i] = re.sub(r"=\s*(true|false)", f"= {str(manual).lower()}", line, count=1)
+            return "\n".join(lines)
+    raise UserError(f"{base}: no manual key in its [swing] table")
 
 
 def _weights(weights) -> str:
@@ -94,11 +115,16 @@ def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
     if cfg.variant:
         raise UserError(f"{base}: already has [[variant]] tables; give a base controller without them")
     model = load_character()
-    variants = combined_variants(dirs, build_controller(model, cfg), weights)
+    variants, replay = combined_variants(dirs, build_controller(model, cfg), weights)
+    if not _same_file(replay["controller"] or default_controller_path(), base):
+        raise UserError(f"the runs were optimized on the controller {replay['controller'] or default_controller_path()}; "
+                        f"give it as --base (not {base})")  # fmt: skip
+    manual = cfg.swing.manual if replay["manual_swing"] is None else replay["manual_swing"]
     header = (f"\n# Combined controller (SPEC 6.11), written by warpwalk combine from {', '.join(map(str, dirs))}: "
               f"runs f({_weights(weights)}), the optimized curves' knots per (speed, level);\n"
-              f"# {SWING_ANKLE} = its mean over the levels >= {SWING_ANKLE_LEVEL} m at each speed.\n")  # fmt: skip
-    text = base.read_text().rstrip("\n") + "\n" + header + tomli_w.dumps({"variant": variants})
+              f"# {SWING_ANKLE} = its mean over the levels >= {SWING_ANKLE_LEVEL} m at each speed;\n"
+              f"# [swing] manual = {str(manual).lower()}, the swing mode the runs were optimized in.\n")  # fmt: skip
+    text = _with_swing_mode(base, manual).rstrip("\n") + "\n" + header + tomli_w.dumps({"variant": variants})
     with atomic_path(out) as tmp:
         tmp.write_text(text)
         load_controller(model, tmp)  # the file must load as a controller

@@ -243,7 +243,6 @@ def _role_joints(role: str) -> tuple[str | None, str | None]:
         return None, None
     if "_" in role and role.split("_")[0] in ("STANCE", "SWING"):
         kind, part = role.split("_", 1)
-        part = {"ToeJoint": "ToeJoint"}.get(part, part)
         left, right = f"l{part}", f"r{part}"
         return (left, right) if kind == "STANCE" else (right, left)
     return role, role
@@ -326,7 +325,7 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
     for t in cfg.trajectory:
         r = ROLE_NAMES.index(t.joint)
         role_frame[r] = FRAMES[t.frame]
-        for k, c in enumerate(t.component):
+        for c in t.component:
             fb = c.feedback or FeedbackConfig((0.0, 0.0, 0.0), 0.0, 0.0)
             comps.append((r, c.axis, REVERSE[c.reverse_on_stance], fb, c.knots))
             axis = "xyz"[int(np.argmax(np.abs(c.axis)))]

@@ -15,6 +15,7 @@ from .files import check_output_dir
 from .model import load_character
 from .replay import existing_source, load_params, read_sweep_dir, replay_walks
 from .usd_export import check_usd_path, export_usd
+from .walk import require_frame_rate
 from .walk_command import usd_metadata, walk_summary
 
 
@@ -38,11 +39,10 @@ def _targets(source: Path, usd: Path, fmt: str | None, shapes: str):
 def run_export(args) -> list[dict]:
     """Replay and write the walks of ``args.source``; one summary per written file (``walk_summary``
     plus run, params_file, fitness of the sweep and usd path)."""
-    if args.fps <= 0:
-        raise UserError(f"--fps: must be > 0, got {args.fps}")
     source, usd = existing_source(args.source), Path(args.usd)
     files, paths = _targets(source, usd, args.format, args.usd_shapes)
     model = load_character()
+    require_frame_rate(args.fps, model.timestep)
     replay = replay_walks(model, files, fps=args.fps, progress=True)
     if source.is_dir():
         usd.mkdir(exist_ok=True)

@@ -16,8 +16,11 @@ from .errors import UserError
 
 
 def check_output_dir(path: str | Path) -> Path:
-    """The directory of output file ``path``, if it exists and is writable; else UserError naming ``path``."""
+    """The directory of output file ``path``, if it exists and is writable (and ``path`` is not a
+    directory); else UserError naming ``path``."""
     target = Path(path)
+    if target.is_dir():
+        raise UserError(f"{target}: is a directory, expected a file name")
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
         raise UserError(f"{target}: directory {parent} does not exist")

@@ -16,6 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import warp as wp
 
+from .errors import UserError
 from .runtime import DEVICE, prepare
 
 _pools: dict[int, ThreadPoolExecutor] = {}  # by thread count
@@ -24,7 +25,10 @@ SLICES_PER_THREAD = 4
 
 def default_threads() -> int:
     """Threads per launch: $WARPWALK_THREADS, else the number of CPU cores."""
-    return max(1, int(os.environ.get("WARPWALK_THREADS", os.cpu_count() or 1)))
+    text = os.environ.get("WARPWALK_THREADS", str(os.cpu_count() or 1))
+    if not text.strip().isdigit() or int(text) < 1:
+        raise UserError(f"WARPWALK_THREADS: must be a positive integer, got {text!r}")
+    return int(text)
 
 
 def launch(kernel, n: int, args: list, threads: int | None = None) -> None:

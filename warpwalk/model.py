@@ -163,7 +163,7 @@ def build_model(cfg: CharacterConfig) -> Model:
     a_par, a_chi, ax0, ax1 = [], [], [], []
     lo, hi, tmax, dof_names, jnames, jtypes = [], [], [], [], [], []
     nq = nv = 0
-    for body, j in order:
+    for _, j in order:
         t = "free" if j is None else j.type
         parent.append(-1 if j is None else names.index(j.parent))
         jtype.append(JOINT_TYPES[t])

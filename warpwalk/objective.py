@@ -29,12 +29,15 @@ instead: the mean over single-criterion optimizations).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .controller import load_controller
+from .errors import UserError
 from .liquid import LiquidSchedule
 from .model import load_character
-from .walk import CommandSchedule, run_walks
+from .walk import CommandSchedule, require_window, run_walks
 
 OPTIMIZED_CURVES = ("swing.height", "swing.sagittal", "swing.coronal", "root.x", "pelvis_torso.x",
                     "STANCE_Ankle.x", "SWING_Ankle.x", "STANCE_Knee.x")  # fmt: skip
@@ -93,9 +96,20 @@ def replay_settings(problem: dict) -> dict:
     """The walk settings of every evaluation besides the cell (JSON-ready; a best file's "replay"):
     controller file (None: the default), duration and warm-up [s], manual swing on, density [kg/m^3]
     and viscosity ratio of the liquid."""
-    return {"controller": problem.get("controller"), "duration": float(problem["duration"]),
-            "warmup": float(problem["warmup"]), "manual_swing": True, "density": float(problem.get("density", 1000.0)),
-            "viscosity": float(problem.get("viscosity", 1.0))}  # fmt: skip
+    def number(key, default=None):
+        v = problem.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < math.inf:
+            raise UserError(f"problem.{key}: must be a number >= 0, got {v!r}" if v is not None else
+                            f"problem.{key}: missing (a number >= 0)")  # fmt: skip
+        return float(v)
+
+    controller = problem.get("controller")
+    if controller is not None and not isinstance(controller, str):
+        raise UserError(f"problem.controller: must be a file name, got {controller!r}")
+    replay = {"controller": controller, "duration": number("duration"), "warmup": number("warmup"),
+              "manual_swing": True, "density": number("density", 1000.0), "viscosity": number("viscosity", 1.0)}  # fmt: skip
+    require_window(replay["duration"], replay["warmup"], "problem.duration")
+    return replay
 
 
 def cell_walks(cells: list[dict], replay: dict) -> dict:
@@ -115,9 +129,12 @@ def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[
     normed = {term: raw[f"{metric}_per_s"] / norms[norm] for norm, metric, term in NORMED}
     penalty = 1.0 + 0.1 * np.minimum(np.abs(metrics["mean_delta"]), DELTA_MAX) / DELTA_MAX
     base = sum(w * normed[term] for w, (_, _, term) in zip(weights, NORMED)) * penalty
-    speed = np.where(metrics["speed_error"] > SPEED_TOLERANCE, SPEED_PENALTY, 0.0)
+    # no measured speed (NaN: the walk failed or ended within its warm-up) misses the speed test
+    speed = np.where(~(metrics["speed_error"] <= SPEED_TOLERANCE), SPEED_PENALTY, 0.0)
     balance = np.where((metrics["unstable_steps"] > 0) | metrics["fell"], BALANCE_PENALTY, 0.0)
-    return {"fitness": base + speed + balance, **normed, "delta_factor": penalty, "f_speed": speed,
+    # a walk whose state went non-finite is a failed simulation for the sweep (inf), whatever its metrics
+    fitness = np.where(np.asarray(metrics.get("failed", False), bool), np.inf, base + speed + balance)
+    return {"fitness": fitness, **normed, "delta_factor": penalty, "f_speed": speed,
             "f_balance": balance, **raw}  # fmt: skip
 
 
@@ -129,8 +146,9 @@ def penalty_notes(cell: dict, metrics: dict) -> list[str]:
         off = abs(metrics["mean_speed"] - cell["speed"]) / abs(cell["speed"])
         notes.append(f"speed penalty: mean speed {metrics['mean_speed']:.3f} m/s, {100 * off:.1f} % off (> {100 * SPEED_TOLERANCE:g} %)")
     if metrics.get("f_balance"):
-        notes.append("balance penalty: " + ("fell" if metrics.get("fell") else
-                                            f"{metrics.get('unstable_steps', 0):.0f} unstable steps"))  # fmt: skip
+        why = ("failed (non-finite state)" if metrics.get("failed") else "fell" if metrics.get("fell") else
+               f"{metrics.get('unstable_steps', 0):.0f} unstable steps")  # fmt: skip
+        notes.append(f"balance penalty: {why}")
     return notes
 
 
@@ -147,6 +165,6 @@ def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
         terms = objective_terms(m, cell["weights"], norms, replay["duration"] - replay["warmup"])
         row = {k: float(v[0]) for k, v in terms.items()}
         row.update(mean_speed=float(m["mean_speed"][0]), unstable_steps=float(m["unstable_steps"][0]),
-                   fell=float(m["fell"][0]), max_slip_m=float(m["max_stance_slip"][0]))  # fmt: skip
+                   fell=float(m["fell"][0]), failed=float(m["failed"][0]), max_slip_m=float(m["max_stance_slip"][0]))  # fmt: skip
         out.append(row)
     return out

@@ -24,7 +24,7 @@ from .errors import UserError
 from .model import Model
 from .objective import cell_walks
 from .sweep import BEST_DIR
-from .walk import WalkResult, run_walks
+from .walk import WalkResult, require_window, run_walks
 
 # replay settings of a best file without them (walk defaults: default controller, its warm-up and swing mode)
 DEFAULT_REPLAY = {"controller": None, "duration": 20.0, "warmup": None, "manual_swing": None, "density": 1000.0,
@@ -162,20 +162,29 @@ class Replay:
     wall_seconds: float
 
 
+def shared_replay(files: list[ParamsFile], advice: str) -> dict:
+    """The replay settings (DEFAULT_REPLAY filled in) all ``files`` share; UserError naming the first
+    file that differs, followed by ``advice``."""
+    settings = [{**DEFAULT_REPLAY, **f.replay} for f in files]
+    for f, s in zip(files, settings):
+        if s != settings[0]:
+            raise UserError(f"{f.path}: replay settings differ from those of {files[0].path}; {advice}")
+    return settings[0]
+
+
 def replay_walks(model: Model, files: list[ParamsFile], fps: float | None = None, progress: bool = False) -> Replay:
     """Walk every file's parameters in its cell with its replay settings, all candidates in one
     ``run_walks`` batch, recorded at ``fps`` if given; the files must share their replay settings."""
     for f in files:
         if not f.cell:
             raise UserError(f"{f.path}: no cell (speed, level): not a sweep's best file; use warpwalk walk --params")
-    settings = [{**DEFAULT_REPLAY, **f.replay} for f in files]
-    for f, s in zip(files, settings):
-        if s != settings[0]:
-            raise UserError(f"{f.path}: replay settings differ from those of {files[0].path}; replay them separately")
-    ctrl = load_controller(model, settings[0]["controller"])
+    settings = shared_replay(files, "replay them separately")
+    ctrl = load_controller(model, settings["controller"])
+    require_window(settings["duration"], ctrl.config.warmup if settings["warmup"] is None else settings["warmup"],
+                   f"{files[0].path}: replay")  # fmt: skip
     decoded = [ctrl.decode(f.names, f.values) for f in files]
     knots, params = (np.concatenate([d[i] for d in decoded]) for i in (0, 1))
-    walks = cell_walks([f.cell for f in files], settings[0])
+    walks = cell_walks([f.cell for f in files], settings)
     t0 = time.perf_counter()
     with sim_progress(walks["duration"], progress) as tick:
         result = run_walks(model, ctrl, knot_values=knots, params=params, fps=fps, on_chunk=tick, **walks)

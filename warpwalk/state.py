@@ -11,6 +11,8 @@ from .kernels.types import DataArrays, JointControlArrays, StateArrays
 from .model import Model
 from .runtime import DEVICE
 
+BALL_PARKED = 1.0e6  # m: every coordinate of a ball before its launch (far from everything)
+
 
 def _zeros(shape, dtype):
     return wp.zeros(shape, dtype=dtype, device=DEVICE)
@@ -53,7 +55,7 @@ class State:
                 contact_slide=_zeros((n, model.ncp), wp.float64),
                 time=_zeros(n, wp.float64),
                 failed=_zeros(n, wp.int32),
-                ball_pos=wp.array(np.full((n, nballs, 3), 1.0e6), dtype=wp.vec3d, device=DEVICE),  # parked far away
+                ball_pos=wp.array(np.full((n, nballs, 3), BALL_PARKED), dtype=wp.vec3d, device=DEVICE),
                 ball_vel=_zeros((n, nballs), wp.vec3d),
                 ball_rot=wp.array(np.tile([0.0, 0.0, 0.0, 1.0], (n, nballs, 1)), dtype=wp.quatd, device=DEVICE),
                 ball_omega=_zeros((n, nballs), wp.vec3d),

@@ -104,8 +104,10 @@ def read_toml(path: str | Path) -> dict:
         raise UserError(f"{p}: no such file") from None
     except IsADirectoryError:
         raise UserError(f"{p}: is a directory, expected a TOML file") from None
-    except tomllib.TOMLDecodeError as e:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise UserError(f"{p}: invalid TOML: {e}") from None
+    except OSError as e:
+        raise UserError(f"{p}: cannot read: {e.strerror}") from None
 
 
 def load(cls, path: str | Path):

@@ -5,7 +5,7 @@ over a subset of the controller's scalars and trajectory knots, each
 candidate walking the scenarios of ``problem["scenarios"]`` ([speed m/s,
 level m] pairs, water, from a standing start). Minimized, summed over scenarios:
 
-    100 * fell * (1 + time left / duration)      # falling, and falling early
+    100 * fell * (1 + time left / duration)      # falling, and falling early (a failed, non-finite walk: 200)
     + min(speed error / 1 %, 20)                 # mean speed over the last ``window`` s
     + min(max(0, slip - 3 mm) / 1 mm, 20)        # largest stance-foot slide in a step
     + min(unstable steps, 20)
@@ -73,11 +73,13 @@ def space(problem: dict, cell: dict) -> dict:
 
 def robustness_fitness(m: dict, duration: float) -> np.ndarray:
     """The module docstring's fitness per row of walk metrics ``m`` (arrays (candidates, scenarios))."""
-    left = np.where(m["fell"], duration - m["fall_time"], 0.0) / duration
-    fell = 100.0 * m["fell"] * (1.0 + left)
-    speed = np.where(m["fell"], 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
-    slip = np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0)
-    delta = 2.0 * np.abs(m["delta"]) / 0.09
+    failed = np.asarray(m["failed"], bool)
+    down = np.asarray(m["fell"], bool) | failed
+    left = np.where(failed, duration, np.where(m["fell"], duration - m["fall_time"], 0.0)) / duration
+    fell = 100.0 * down * (1.0 + left)
+    speed = np.where(down, 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
+    slip = np.where(failed, 20.0, np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0))
+    delta = np.where(failed, 2.0, 2.0 * np.abs(m["delta"]) / 0.09)
     return (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
 
 

@@ -178,12 +178,21 @@ def _body_look(name: str) -> str:
 
 
 def _add_balls(stage, recording: Recording, shapes: str, look: UsdShade.Material) -> None:
-    """/World/Balls/ball_<k> animated Xforms with a sphere each (nothing if there are no balls)."""
+    """/World/Balls/ball_<k> animated Xforms with a sphere each (nothing if there are no balls); a ball
+    is invisible, and waits where it will be launched from, until its launch."""
     if recording.ball_radius.size == 0:
         return
     UsdGeom.Xform.Define(stage, "/World/Balls")
     for k, radius in enumerate(recording.ball_radius):
-        ball = _animated_xform(stage, f"/World/Balls/ball_{k}", recording.ball_pos[:, k], recording.ball_quat[:, k])
+        in_play = recording.ball_in_play[:, k]
+        launch = int(np.argmax(in_play)) if in_play.any() else recording.frames
+        pos = recording.ball_pos[:, k].copy()
+        pos[:launch] = pos[launch] if launch < recording.frames else 0.0
+        ball = _animated_xform(stage, f"/World/Balls/ball_{k}", pos, recording.ball_quat[:, k])
+        visibility = ball.CreateVisibilityAttr()
+        visibility.Set(UsdGeom.Tokens.invisible, 0)
+        if launch < recording.frames:
+            visibility.Set(UsdGeom.Tokens.inherited, launch)
         sphere = ShapeConfig(type="sphere", center=(0.0, 0.0, 0.0), radius=float(radius))
         _add_shape(stage, ball.GetPath().AppendChild("sphere0"), sphere, shapes, look)
 
@@ -332,8 +341,9 @@ def _finish_gprim(gprim: UsdGeom.Gprim, look: UsdShade.Material) -> None:
 
 
 def _footprint(recording: Recording):
-    """(x, z) lower and upper corners [m] of the ground: all bodies and balls over all frames plus the margin."""
-    xz = np.concatenate([recording.body_pos.reshape(-1, 3), recording.ball_pos.reshape(-1, 3)])[:, [0, 2]]
+    """(x, z) lower and upper corners [m] of the ground: all bodies, and the balls in play, over all
+    frames plus the margin."""
+    xz = np.concatenate([recording.body_pos.reshape(-1, 3), recording.ball_pos[recording.ball_in_play]])[:, [0, 2]]
     return xz.min(0) - GROUND_MARGIN, xz.max(0) + GROUND_MARGIN
 
 

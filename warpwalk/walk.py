@@ -16,6 +16,7 @@ import warp as wp
 from .balls import NO_BALLS, BallThrows, ball_arrays
 from .controller import Controller
 from .dynamics import forward_kinematics, quat_rotate
+from .errors import UserError
 from .kernels import dynamics_api
 from .kernels import walk as K
 from .kernels.walk_types import NUM_ROLES, CommandArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
@@ -23,7 +24,7 @@ from .launch import launch
 from .liquid import NO_LIQUID, LiquidSchedule, liquid_arrays
 from .model import Model
 from .poses import standing_pose
-from .recording import Recording
+from .recording import Recording, record_frames
 from .runtime import DEVICE, prepare
 from .schedule import Knots, Schedule, schedule_arrays
 from .state import State, make_data
@@ -55,8 +56,9 @@ def _struct(cls, **arrays):
 
 def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule], n: int):
     """Start of every walk: the standing pose, rotating rigidly about the left (first stance) ankle so
-    that the COM moves at the commanded speed forward and at ``lateral_speed`` toward the stance foot,
-    the sway of steady walking; the stance foot stays (nearly) still. Returns (q0, qd0)."""
+    that the COM moves sideways at LATERAL_SPEED toward the stance foot (the sway of steady walking)
+    plus the commanded coronal speed, and not forward; the stance foot stays (nearly) still.
+    Returns (q0, qd0)."""
     q = standing_pose(model)
     fk = forward_kinematics(model, q)
     mass = model.body_mass.numpy()
@@ -68,14 +70,13 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
     qd = np.zeros((n, model.nv))
     for i in range(n):
         c = commands[i % len(commands)].at(0.0)
-        v = np.array([LATERAL_SPEED + c[1], 0.0, START_SPEED_FRACTION * c[0]])
+        v = np.array([LATERAL_SPEED + c[1], 0.0, 0.0])
         omega = np.cross(r, v) / (r @ r)
         qd[i, 0:3] = np.cross(omega, q[0:3] - ankle)
         qd[i, 3:6] = quat_rotate(q[3:7] * np.array([1, -1, -1, -1]), omega)  # body frame
     return np.tile(q, (n, 1)), qd
 
 
-START_SPEED_FRACTION = 0.0  # of the commanded speed at t = 0
 LATERAL_SPEED = 0.15  # m/s toward the first stance foot: the COM, 0.1 m beside it, sways over it and back
 
 
@@ -85,11 +86,7 @@ def _controller_state(model: Model, ctrl: Controller, state: State, commands: li
     rb = ctrl.arrays.role_body.numpy()
     right_ankle = rb[12, 0]  # SWING_Ankle at left stance
     parent = model.body_parent.numpy()[right_ankle]
-    a = model.body_anchor_parent.numpy()[right_ankle]
-    w, x, y, z = fk["quat"][:, parent].T
-    u = np.stack([x, y, z], -1)
-    t = 2 * np.cross(u, a)
-    ankle = fk["pos"][:, parent] + a + w[:, None] * t + np.cross(u, t)
+    ankle = fk["pos"][:, parent] + quat_rotate(fk["quat"][:, parent], model.body_anchor_parent.numpy()[right_ankle])
     mass = model.body_mass.numpy()
     com = (fk["pos"] * mass[None, :, None]).sum(1) / mass.sum()
     heading = 2 * np.arctan2(state.q[:, 5], state.q[:, 3])  # at the start the root is only turned about y
@@ -201,6 +198,8 @@ def run_walks(
     controller's warm-up). ``warmup`` [s] and ``manual_swing`` override the
     controller file's. ``on_chunk(t)`` is called after each launch (progress).
     """
+    if window is not None and not 0 < window < np.inf:
+        raise UserError(f"window: must be a positive number of seconds, got {window}")
     cmds, liqs, throws = _as_list(commands), _as_list(liquid), _as_list(balls)
     rows = [1 if x is None else x.shape[0] for x in (knot_values, params)]
     n = max(len(cmds), len(liqs), len(throws), *rows)
@@ -238,7 +237,7 @@ def run_walks(
                              np.concatenate([state.arrays.ball_pos.numpy(), state.arrays.ball_rot.numpy()], -1),
                              cd.body_target.numpy()[..., [3, 0, 1, 2]].copy(), cs.stance.numpy().copy()))  # fmt: skip
     result = WalkResult(metrics=_metric_dict(metrics, cs, state), series=_stack(series))
-    if window:
+    if window is not None:
         _window_speed(result, window)
     if fps:
         result.recordings = _recordings(model, recorded, fps, each)
@@ -273,19 +272,36 @@ def _window_speed(result: WalkResult, window: float) -> None:
     s, m = result.series, result.metrics
     t = s["time"]
     k0 = int(np.searchsorted(t, t[-1] - window - 1e-9))
-    span = np.maximum(s["window_time"][-1] - s["window_time"][k0], 1e-12)
+    span = s["window_time"][-1] - s["window_time"][k0]
+    span = np.where(span > 0, span, np.nan)  # all of it within the warm-up: no measure
     m["mean_speed"] = (s["distance"][-1] - s["distance"][k0]) / span
     m["desired_speed"] = (s["desired_distance"][-1] - s["desired_distance"][k0]) / span
     m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
+    m["speed_window"] = span
+
+
+def require_window(duration: float, warmup: float, what: str) -> None:
+    """UserError unless a walk of ``duration`` [s] lasts past its warm-up [s] (else its window is empty)."""
+    if not duration > warmup:
+        raise UserError(f"{what}: a walk of {duration:g} s ends within its warm-up ({warmup:g} s); "
+                        "nothing would be measured")  # fmt: skip
+
+
+def require_frame_rate(fps: float, dt: float) -> None:
+    """UserError unless 0 < ``fps`` <= 1 / dt [1/s]: recorded frames are physics steps, one at most per step."""
+    if not 0 < fps <= 1.0 / dt:
+        raise UserError(f"--fps: must be > 0 and at most one frame per physics step ({1.0 / dt:g}), got {fps:g}")
 
 
 def _metric_dict(metrics, cs, state) -> dict[str, np.ndarray]:
+    """Metrics of the candidates; the window means are NaN where the walk ended within its warm-up."""
     m = {k: getattr(metrics, k).numpy().copy() for k in MetricArrays.vars}
-    win = np.maximum(m["window_time"], 1e-12)
+    win = np.where(m["window_time"] > 0, m["window_time"], np.nan)
     m["mean_speed"] = m["distance"] / win
     m["mean_coronal_speed"] = m["coronal_distance"] / win
     m["desired_speed"] = m["desired_distance"] / win
     m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
+    m["speed_window"] = m["window_time"].copy()  # [s] the mean speeds are over
     m["mean_delta"] = m["delta_sum"] / win
     m["steps"] = cs.steps.numpy().copy()
     m["delta"] = cs.delta.numpy().copy()
@@ -302,13 +318,11 @@ def _recordings(model, recorded, fps, each) -> list[Recording]:
     q = np.array([r[1] for r in recorded])
     balls = np.array([r[3] for r in recorded])
     recs = []
-    for c, (cmd, liq, throw) in enumerate(each):
-        fk = forward_kinematics(model, q[:, c])
+    for c, (_, liq, throw) in enumerate(each):
         extra = {}
         if throw.count:  # ball_rot is Warp's (x, y, z, w): reorder to (w, x, y, z)
             k = throw.count
             extra = dict(ball_pos=balls[:, c, :k, :3], ball_quat=balls[:, c, :k][..., [6, 3, 4, 5]],
                          ball_radius=np.full(k, throw.radius))  # fmt: skip
-        recs.append(Recording(fps=fps, time=times, body_pos=fk["pos"], body_quat=fk["quat"],
-                              liquid_level=liq.at(times)[:, 0], **extra))  # fmt: skip
+        recs.append(record_frames(model, times, q[:, c], fps, liquid_level=liq.at(times)[:, 0], **extra))
     return recs

@@ -18,7 +18,7 @@ from .plots import check_png_path, plot_walk
 from .replay import DEFAULT_REPLAY, ParamsFile, load_params, sim_progress
 from .schedule import parse_schedule
 from .usd_export import check_usd_path, export_usd
-from .walk import CommandSchedule, load_walk_kernels, run_walks
+from .walk import CommandSchedule, load_walk_kernels, require_frame_rate, require_window, run_walks
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
 CONVERGED_WINDOW = 5.0  # s
@@ -80,16 +80,19 @@ def run_walk_command(args) -> dict:
     args = with_defaults(args, params)
     replay = {**DEFAULT_REPLAY, **params.replay} if params else DEFAULT_REPLAY
     duration = _number(args.duration, "duration", positive=True)
-    if args.fps <= 0:
-        raise UserError(f"--fps: must be > 0, got {args.fps}")
+    if args.window is not None and not 0 < args.window <= duration:
+        raise UserError(f"--window: must be > 0 and at most --duration ({duration:g} s), got {args.window:g}")
     if args.usd:
         check_usd_path(args.usd, args.usd_shapes)
     if args.plot:
         check_png_path(args.plot)
     model = load_character(args.character)
+    require_frame_rate(args.fps, model.timestep)
     config = args.config or replay["controller"]
     controller = load_controller(model, config)
     commands, liquid, balls = walk_inputs(args)
+    warmup = controller.config.warmup if replay["warmup"] is None else replay["warmup"]
+    require_window(duration, warmup, "--duration")
     knots, params_rows = controller.decode(params.names, params.values) if params else (None, None)
     fps = args.fps if (args.usd or args.plot) else None
     load_walk_kernels()  # wall_seconds and the real-time factor exclude a first run's compile
@@ -147,6 +150,7 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
         "mean_speed": float(m["mean_speed"]),
         "desired_speed": float(m["desired_speed"]),
         "speed_error": float(m["speed_error"]),
+        "speed_window_s": float(m["speed_window"]),
         "mean_coronal_speed": float(m["mean_coronal_speed"]),
         "end_speed_error": float(end_error),
         "end_window_s": float(span),
@@ -176,8 +180,8 @@ def format_summary(s: dict) -> str:
     state = f"FELL at {s['fall_time']:.2f} s" if s["fell"] else ("FAILED (non-finite)" if s["failed"] else "walked")
     return "\n".join([
         f"{state}: {s['sim_seconds']:.1f} s simulated in {s['wall_seconds']:.2f} s ({s['realtime_factor']:.0f}x real time)",
-        f"speed {s['mean_speed']:.3f} m/s (desired {s['desired_speed']:.3f}): error {100 * s['speed_error']:.2f} % after "
-        f"the warm-up, {100 * s['end_speed_error']:.2f} % over the last {s['end_window_s']:.1f} s "
+        f"speed {s['mean_speed']:.3f} m/s (desired {s['desired_speed']:.3f}): error {100 * s['speed_error']:.2f} % over the "
+        f"last {s['speed_window_s']:.1f} s, {100 * s['end_speed_error']:.2f} % over the last {s['end_window_s']:.1f} s "
         f"({'converged' if s['converged'] else 'not converged'}); {s['steps']} steps, {s['unstable_steps']} unstable",
         f"largest stance-foot slide in a step: {1000 * s['max_stance_slip_m']:.1f} mm; IPM offset {s['delta']:+.3f} m",
         f"energy {s['energy']:.0f} N m s, drag torques {s['drag']:.1f} N m s; liquid level {s['level']:.2f} m",
