@@ -112,6 +112,23 @@ def ball_swing_twist_angles(r: quat, swing_axis: vec3, twist_axis: vec3) -> vec3
 
 
 @wp.func
+def ball_angle_jacobian(r: quat, swing_axis: vec3, twist_axis: vec3) -> mat33:
+    """J[i, k] = d angle_i / d phi_k [rad/rad]: the swing-twist angles' derivatives for a small rotation
+    phi_k of the child about its axis k (r -> r exp(phi)), by central differences."""
+    eps = f64(1.0e-6)
+    jac = mat33()
+    for k in range(3):
+        axis = vec3(ZERO, ZERO, ZERO)
+        axis[k] = ONE
+        step = wp.quat_from_axis_angle(axis, eps)
+        d = (ball_swing_twist_angles(r * step, swing_axis, twist_axis)
+             - ball_swing_twist_angles(r * wp.quat_inverse(step), swing_axis, twist_axis)) / (f64(2.0) * eps)  # fmt: skip
+        for i in range(3):
+            jac[i, k] = d[i]
+    return jac
+
+
+@wp.func
 def soft_limit_torque(x: f64, rate: f64, lower: f64, upper: f64, stiffness: f64, damping: f64) -> f64:
     """Penalty torque [N m] of a one-sided soft limit: k * violation - d * rate, only while violated
     and never pulling the coordinate further out of range."""
@@ -144,8 +161,9 @@ def joint_limit_forces(
     """Add soft joint-limit torques to ``tau`` (stated model, see README).
 
     HINGE / UNIVERSAL: per angle. BALL: swing-twist angles, each limited
-    separately; its torque acts about the swing axis, the second swing axis and
-    the twist axis (child frame). FREE joints have no limits.
+    separately; the angles' torques f reach the joint's child-frame DOFs as
+    J^T f (J = ball_angle_jacobian, the angle rates are J qd), minus the gradient
+    of the limit springs' energy. FREE joints have no limits.
     """
     if jtype == JOINT_BALL:
         r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
@@ -161,12 +179,12 @@ def joint_limit_forces(
             if r[3] * r[3] > c * c * wp.length_sq(r):
                 return
         ang = ball_swing_twist_angles(r, axis0, axis1)
-        w = vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2])
-        a1 = wp.cross(axis0, axis1)
-        lo = ds
-        t = soft_limit_torque(ang[0], wp.dot(w, axis0), dof_limit_lower[lo], dof_limit_upper[lo], limit_stiffness, limit_damping) * axis0
-        t = t + soft_limit_torque(ang[1], wp.dot(w, a1), dof_limit_lower[lo + 1], dof_limit_upper[lo + 1], limit_stiffness, limit_damping) * a1
-        t = t + soft_limit_torque(ang[2], wp.dot(w, axis1), dof_limit_lower[lo + 2], dof_limit_upper[lo + 2], limit_stiffness, limit_damping) * axis1
+        jac = ball_angle_jacobian(r, axis0, axis1)
+        rate = jac * vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2])
+        f = vec3(ZERO, ZERO, ZERO)
+        for k in range(3):
+            f[k] = soft_limit_torque(ang[k], rate[k], dof_limit_lower[ds + k], dof_limit_upper[ds + k], limit_stiffness, limit_damping)
+        t = wp.transpose(jac) * f
         for k in range(3):
             tau[cid, ds + k] = tau[cid, ds + k] + t[k]
     elif jtype != JOINT_FREE:

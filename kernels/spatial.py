@@ -7,7 +7,8 @@ origin at the current step), so no coordinate transforms are needed between
 bodies and lever arms stay short however far the character walks.
 
 Quaternions are stored in MuJoCo order (w, x, y, z) in state arrays; Warp's
-``quatd`` is (x, y, z, w): convert with ``quat_from_wxyz`` / ``quat_to_wxyz``.
+``quatd`` is (x, y, z, w): read them with ``quat_from_wxyz`` and write the four components back
+in (w, x, y, z) order.
 """
 
 import warp as wp

@@ -9,7 +9,8 @@ Per control step (SPEC section 6; the order of Cartwheel-3D's IKVMCController):
     bubble-up: every body off the stance leg feels its own PD torque
     T_j     += gravity compensation: -(weight - buoyancy) of the subtree, off the stance leg
     T_j     += J_n^T F_vf on torso -> stance ankle (virtual force for speed)
-    T_stance_hip = -T_pelvis - T_swing_hip - T_back (SIMBICON) + VF + damping
+    T_hips   = -T_pelvis - T_swing_hip - T_back (SIMBICON), split between the hips by the feet's
+               ground forces (Cartwheel); the stance hip adds VF and damping, its twist bounded
     tau      = S^T T
 
 A joint torque T_j is the world torque on joint j's child body (its parent
@@ -253,11 +254,6 @@ def leg_ik(model: ModelArrays, thigh: int, shank: int, foot: int, hip: vec3, tar
 
 
 @wp.func
-def role_rotvec(q: quat) -> vec3:
-    return quat_rotvec(q)
-
-
-@wp.func
 def advance_phase(
     model: ModelArrays, ctrl: ControllerArrays, cs: ControllerStateArrays, state: StateArrays, data: DataArrays,
     metrics: MetricArrays, w: Walker,
@@ -339,7 +335,10 @@ def end_of_step_learning(ctrl: ControllerArrays, cs: ControllerStateArrays, metr
         return
     mean_sag = mean_sag / n
     mean_cor = mean_cor / n
-    var = var / (n * f64(2.0))
+    if sag_ok:
+        var = var / (n * f64(2.0))  # mean over both curves' points
+    else:
+        var = var / n  # the coronal curve's alone
     threshold = ctrl.curve_threshold
     if cs.stable_steps[cid] < 5:
         threshold = ctrl.curve_threshold_start
@@ -737,13 +736,17 @@ def accumulate_target_acceleration(
     cs: ControllerStateArrays, cd: ControllerDataArrays, metrics: MetricArrays, state: StateArrays,
     ctrl: ControllerArrays, w: Walker, dt: f64,
 ):  # fmt: skip
-    """f_acc's desired part: 0.25 sum_roles |theta_d''| dt, by second differences of the role targets
-    (rotation vectors) within a step (skipped across stance swaps, where roles change bodies)."""
+    """f_acc's desired part: 0.25 sum_joints |theta_d''| dt, by second differences of every joint's
+    target (rotation vectors; the swing hip and knee: their IK targets; the root: the pelvis target)
+    within a step (skipped across stance swaps, where roles change bodies)."""
     cid = w.cid
     age = cs.target_age[cid]
     acc = ZERO
     for r in range(NROLES):
-        x = quat_rotvec(cd.role_target[cid, r])
+        target = cd.role_target[cid, r]
+        if r != ROLE_ROOT:
+            target = cd.body_target[cid, ctrl.role_body[r, w.stance]]
+        x = quat_rotvec(target)
         if age >= 2:
             a = (x - f64(2.0) * cs.prev_target[cid, r] + cs.prev_target[cid, NROLES + r]) / (dt * dt)
             acc = acc + wp.abs(a[0]) + wp.abs(a[1]) + wp.abs(a[2])

@@ -126,3 +126,14 @@ def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
     with pytest.raises(UserError, match=r"replay settings differ"):
         combine([d, mixed], tmp_path / "c3.toml")
     assert not (tmp_path / "c2.toml").exists() and not (tmp_path / "c3.toml").exists()
+
+
+def test_variants_need_a_one_key_back_trajectory(model, tmp_path):
+    """The seed's level rule sets the pelvis-torso trajectory's last key: with variants, it must be its only key."""
+    variant = "\n[[variant]]\nspeed = 0.5\nlevel = 0.0\nknots = {}\n"
+    one, two = tmp_path / "one_key.toml", tmp_path / "two_keys.toml"
+    one.write_text(default_controller_path().read_text() + variant)
+    two.write_text(one.read_text().replace("knots = [[0.0, -0.003098]]", "knots = [[0.0, -0.003098], [1.0, 0.1]]"))
+    assert load_controller(model, one).arrays.variant_count == 1
+    with pytest.raises(UserError, match="pelvis_torso x trajectory must have one key"):
+        load_controller(model, two)

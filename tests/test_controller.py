@@ -16,6 +16,7 @@ from warpwalk.kernels.controller import (
     drag_at_command,
     drag_tilt_offset,
     ipm_step_offset,
+    swing_blend,
 )
 from warpwalk.kernels.walk_types import CommandArrays
 from warpwalk.launch import launch
@@ -406,3 +407,32 @@ def test_ipm_offset_is_bounded(model, ctrl):
     for _ in range(100):
         lr.step(np.ones(10), mean_speed=3.0)
     assert lr.cs.delta.numpy()[0] == pytest.approx(0.09)
+
+
+def test_standing_still_the_variation_is_the_coronal_curves(model, ctrl):
+    # at V_d = 0 the sagittal curve (multipliers of V_d) is not learned: the mean variation is the
+    # coronal curve's alone, over its 10 knots
+    lr = Learner(model, ctrl, speed=0.0)
+    k = np.arange(10)
+    coronal = 0.3 * np.sin(2 * np.pi * k / 9)  # mean 0: no shift
+    lr.step(np.ones(10), coronal=coronal)
+    var = np.abs(coronal).mean()
+    stance = lr.cs.stance.numpy()[0]
+    learned = lr.cs.curve_coronal.numpy()[0, 10 * stance : 10 * stance + 10]
+    np.testing.assert_allclose(learned, np.clip(coronal, -var, var), atol=1e-12)
+    np.testing.assert_allclose(lr.curve, 1.0)  # the sagittal curve untouched
+
+
+def test_swing_blend_starts_at_the_start_and_lands_without_speed():
+    """P_f = (1 - s) p_init + s p_target, s = 1 - (1 - phi)^2: from the start at phi = 0, at the target
+    at phi = 1 with ds/dphi = 0 there (the foot lands without horizontal speed), twice the mean rate at 0."""
+    start, target = np.array([0.1, 0.05, -0.2]), np.array([-0.05, 0.0, 0.35])
+    blend = lambda phi: np.array(swing_blend(f64(phi), wp.vec3d(*start), wp.vec3d(*target)))  # noqa: E731
+    np.testing.assert_allclose(blend(0.0), start, atol=1e-15)
+    np.testing.assert_allclose(blend(1.0), target, atol=1e-15)
+    for phi in (0.2, 0.5, 0.9):
+        s = 1 - (1 - phi) ** 2
+        np.testing.assert_allclose(blend(phi), (1 - s) * start + s * target, atol=1e-15)
+    h = 1e-6
+    np.testing.assert_allclose((blend(1.0) - blend(1.0 - h)) / h, 0.0, atol=1e-5)
+    np.testing.assert_allclose((blend(h) - blend(0.0)) / h, 2 * (target - start), rtol=1e-5)

@@ -10,6 +10,7 @@ from warpwalk import objective as O
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import load_controller
+from warpwalk.dynamics import quat_rotate
 from warpwalk.kernels import walk as K
 from warpwalk.kernels.walk_types import CommandArrays
 from warpwalk.launch import launch
@@ -123,6 +124,39 @@ def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):
     return met, data
 
 
+def _quat_rotvec(q):
+    """Rotation vectors of Warp (x, y, z, w) quaternions (..., 4)."""
+    q = np.where(q[..., 3:4] < 0, -q, q)
+    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
+    return 2 * np.arctan2(s, q[..., 3:4]) * q[..., :3] / np.maximum(s, 1e-300)
+
+
+def test_desired_acceleration_counts_every_joint_target(model, ctrl):
+    """f_acc's desired part over three control steps from a standing start (no stance swap): the
+    second difference of every joint's target, the swing hip and knee IK targets included."""
+    cmds = [W.CommandSchedule.make(speed=0.7)]
+    q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
+    state, data = State(model, q0, qd0), make_data(model, 1)
+    arrays = ctrl.candidates()
+    arrays.warmup = 0.0
+    cs, cd, met = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1), W._metrics(1)
+    args = [model.arrays, liquid_arrays([LiquidSchedule.make(level=0.0)]), ball_arrays([NO_BALLS], [0.7]), arrays,
+            schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, met, 1]  # fmt: skip
+    targets, accel = [], []
+    for _ in range(3):
+        launch(K.simulate_walk, 1, args)
+        root = cd.role_target.numpy()[0, 0]  # the pelvis target (role 0)
+        targets.append(np.concatenate([[root], cd.body_target.numpy()[0, 1:]]))
+        accel.append((met.accel.numpy()[0], 0.75 * np.abs(data.qdd.numpy()[0, 6:]).sum() * model.timestep))
+    assert (cs.steps.numpy()[0], cs.stance.numpy()[0]) == (0, 0)
+    x = _quat_rotvec(np.array(targets))
+    dt = model.timestep
+    desired = 0.25 * np.abs((x[2] - 2 * x[1] + x[0]) / dt**2).sum() * dt
+    thigh, shank = (model.body_index(n) for n in ("rUpperLeg", "rLowerLeg"))  # swing leg at left stance
+    assert np.abs(x[2, [thigh, shank]] - 2 * x[1, [thigh, shank]] + x[0, [thigh, shank]]).sum() > 0  # the IK moves
+    assert accel[2][0] - accel[1][0] == pytest.approx(desired + accel[2][1], rel=1e-9)
+
+
 def test_metrics_accumulate_what_the_step_computed(model, ctrl):
     """One controlled step in 0.6 m of water (limbs swinging, a knee beyond its limit) with the warm-up
     off: energy = sum |actuator tau| dt (the same step with the joint limits removed, where tau is
@@ -156,11 +190,6 @@ def test_metrics_accumulate_what_the_step_computed(model, ctrl):
     pos, quat = fk["pos"][0], fk["quat"][0]
     parent, anchor = model.body_parent.numpy(), model.body_anchor_parent.numpy()
 
-    def rotate(qw, v):
-        w, u = qw[0], qw[1:]
-        t = 2 * np.cross(u, v)
-        return v + w * t + np.cross(u, t)
-
     children = {i: [j for j in range(model.nb) if parent[j] == i] for i in range(model.nb)}
 
     def subtree(i):
@@ -168,7 +197,7 @@ def test_metrics_accumulate_what_the_step_computed(model, ctrl):
 
     expected = 0.0
     for i in range(1, model.nb):
-        a = pos[parent[i]] + rotate(quat[parent[i]], anchor[i])  # joint position, world
+        a = pos[parent[i]] + quat_rotate(quat[parent[i]], anchor[i])  # joint position, world
         m = sum(torque[0, k] + np.cross(pos[k] - a, force[0, k]) for k in subtree(i))
         expected += np.linalg.norm(m)
     assert expected > 1.0  # the legs move through the water

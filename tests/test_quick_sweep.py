@@ -22,6 +22,19 @@ def outputs(out: Path) -> dict[str, bytes]:
     return {p.relative_to(out).as_posix(): p.read_bytes() for p in [out / HISTORY, *sorted((out / "best").glob("*.json"))]}
 
 
+def children(pid: int) -> list[int]:
+    """Process ids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("quick") / "out"
@@ -45,10 +58,17 @@ def test_kill_9_mid_generation_and_resume_gives_the_same_result(quick, tmp_path)
     while proc.poll() is None and time.monotonic() < deadline:
         if (out / CHECKPOINT).exists() and read_checkpoint(out)["generation"] >= 2:
             time.sleep(1.0)  # into the next generation's walks
+            workers = children(proc.pid)
             os.kill(proc.pid, signal.SIGKILL)
             break
         time.sleep(0.05)
     assert proc.wait() == -signal.SIGKILL, "the sweep ended before it could be killed"
+    # its worker processes notice and end too (they would otherwise idle on, holding memory)
+    assert len(workers) >= 2
+    gone = time.monotonic() + 60
+    while any(Path(f"/proc/{p}").exists() for p in workers) and time.monotonic() < gone:
+        time.sleep(0.2)
+    assert not [p for p in workers if Path(f"/proc/{p}").exists()], "orphaned sweep workers"
     assert read_checkpoint(out)["generation"] < 6
     r = run_cli("optimize", "--sweep", str(QUICK), "--out", str(out), "--resume", timeout=1200)
     assert r.returncode == 0, r.stderr

@@ -160,7 +160,7 @@ def test_survives_three_ball_hits(model, ctrl, level):
 
 
 @pytest.mark.xfail(strict=True, reason="known gap (README, issue 5): a side ball glancing off the arm yaws the body "
-                   "and the stance foot spins, 6-58 mm")
+                   "and the stance foot spins, 6-61 mm")
 def test_stance_slip_through_ball_hits_below_1cm(model, ctrl):
     """Issue 5: max_stance_slip < 0.01 m through three 5 kg hits at 5 m/s, on land and in 0.5 m of
     water, for 8 launch times 0.07 s apart (the slip depends on the phase of the step a ball meets)."""

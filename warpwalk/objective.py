@@ -54,7 +54,7 @@ BOUNDS = {
 }
 # default normalization constants per simulated second (see module docstring): the default
 # controller's terms in 10 s walks (2 s warm-up) at 0.7 m/s, mean over levels 0, 0.25, ..., 1 m
-NORMS = {"norm_energy": 264.0, "norm_accel": 262.0, "norm_drag": 32.0}
+NORMS = {"norm_energy": 264.0, "norm_accel": 276.0, "norm_drag": 31.0}
 # (normalization constant, walk metric, objective term) in the order of the weights (alpha, beta, gamma)
 NORMED = (("norm_energy", "energy", "f_energ"), ("norm_accel", "accel", "f_acc"), ("norm_drag", "drag", "f_drag"))
 SPEED_PENALTY = 1e10

@@ -20,6 +20,8 @@ import functools
 import importlib
 import multiprocessing
 import os
+import threading
+import time
 from abc import ABC, abstractmethod
 from concurrent.futures import ProcessPoolExecutor
 
@@ -29,6 +31,7 @@ from .errors import UserError
 
 DASK_MISSING = "--scheduler needs the 'dask' extra: pip install warpwalk[dask]"
 DASK_RETRIES = 2  # times a slice is resubmitted when its Dask worker is lost
+PARENT_POLL_S = 0.5  # how often a pool worker checks that the sweep process is still there
 
 
 @functools.lru_cache(maxsize=None)
@@ -68,6 +71,18 @@ def _worker_evaluate(dotted: str, problem: dict, cells: list[dict], X: np.ndarra
     return evaluate_slice(dotted, problem, cells, X)
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Pool worker initializer: end this worker once the process that started it is gone. A sweep
+    killed with -9 (or by the OOM killer) runs no clean-up, and its idle workers would live on."""
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="warpwalk-parent-watch").start()
+
+
 def row_slices(n_rows: int, n_parts: int) -> list[slice]:
     """At most ``n_parts`` contiguous, non-empty slices covering ``range(n_rows)``, sizes differing by <= 1."""
     bounds = np.linspace(0, n_rows, min(n_parts, n_rows) + 1).round().astype(int)
@@ -104,7 +119,8 @@ class ProcessPoolBackend(_SlicedBackend):
 
     def __init__(self, n: int):
         self.parts = n
-        self._pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"))
+        self._pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_exit_with_parent, initargs=(os.getpid(),))  # fmt: skip
 
     def _submit(self, *args):
         return self._pool.submit(*args)
