@@ -112,17 +112,16 @@ def ball_swing_twist_angles(r: quat, swing_axis: vec3, twist_axis: vec3) -> vec3
 
 
 @wp.func
-def ball_angle_jacobian(r: quat, swing_axis: vec3, twist_axis: vec3) -> mat33:
+def ball_angle_jacobian(r: quat, swing_axis: vec3, twist_axis: vec3, angles: vec3) -> mat33:
     """J[i, k] = d angle_i / d phi_k [rad/rad]: the swing-twist angles' derivatives for a small rotation
-    phi_k of the child about its axis k (r -> r exp(phi)), by central differences."""
-    eps = f64(1.0e-6)
+    phi_k of the child about its axis k (r -> r exp(phi)), by forward differences from ``angles``
+    (relative error ~1e-7)."""
+    eps = f64(1.0e-7)
     jac = mat33()
     for k in range(3):
         axis = vec3(ZERO, ZERO, ZERO)
         axis[k] = ONE
-        step = wp.quat_from_axis_angle(axis, eps)
-        d = (ball_swing_twist_angles(r * step, swing_axis, twist_axis)
-             - ball_swing_twist_angles(r * wp.quat_inverse(step), swing_axis, twist_axis)) / (f64(2.0) * eps)  # fmt: skip
+        d = (ball_swing_twist_angles(r * wp.quat_from_axis_angle(axis, eps), swing_axis, twist_axis) - angles) / eps
         for i in range(3):
             jac[i, k] = d[i]
     return jac
@@ -179,7 +178,13 @@ def joint_limit_forces(
             if r[3] * r[3] > c * c * wp.length_sq(r):
                 return
         ang = ball_swing_twist_angles(r, axis0, axis1)
-        jac = ball_angle_jacobian(r, axis0, axis1)
+        inside = True
+        for k in range(3):
+            if ang[k] < dof_limit_lower[ds + k] or ang[k] > dof_limit_upper[ds + k]:
+                inside = False
+        if inside:
+            return
+        jac = ball_angle_jacobian(r, axis0, axis1, ang)
         rate = jac * vec3(qd[cid, ds], qd[cid, ds + 1], qd[cid, ds + 2])
         f = vec3(ZERO, ZERO, ZERO)
         for k in range(3):

@@ -34,7 +34,15 @@ def evaluate(problem, cells, X):
 
 
 def whoami(problem, cells, X):
-    """Per row: its first coordinate as fitness, the evaluating process id and its WARPWALK_THREADS."""
+    """Per row: its first coordinate as fitness, the evaluating process id and its WARPWALK_THREADS.
+    With ``problem["meet"] = [directory, n]`` a call first waits (at most 60 s) until n different
+    processes have called, so that n slices cannot all be served by the first worker to start."""
+    if "meet" in problem:
+        where, n = problem["meet"]
+        open(os.path.join(where, str(os.getpid())), "w").close()
+        deadline = time.monotonic() + 60
+        while len(os.listdir(where)) < n and time.monotonic() < deadline:
+            time.sleep(0.01)
     threads = float(os.environ.get("WARPWALK_THREADS", "-1"))
     return [{"fitness": float(x[0]), "pid": float(os.getpid()), "threads": threads} for x in X]
 

@@ -216,11 +216,12 @@ def test_row_slices_are_contiguous_and_balanced():
     assert row_slices(2, 5) == [slice(0, 1), slice(1, 2)]
 
 
-def _whoami(backend, n=5):
-    """Evaluate rows on ``backend`` (then closed): the process ids and WARPWALK_THREADS values seen."""
+def _whoami(backend, n=5, meet=None):
+    """Evaluate rows on ``backend`` (then closed): the process ids and WARPWALK_THREADS values seen.
+    ``meet`` = [directory, workers]: each slice waits for the others (sweep_toy.whoami)."""
     X = np.arange(n, dtype=np.float64)[:, None] + 0.25
     try:
-        rows = backend.evaluate("sweep_toy:whoami", {}, [{}] * n, X)
+        rows = backend.evaluate("sweep_toy:whoami", {"meet": meet} if meet else {}, [{}] * n, X)
     finally:
         backend.close()
     assert [r["fitness"] for r in rows] == X[:, 0].tolist()  # reassembled in row order
@@ -232,13 +233,13 @@ def test_in_process_backend_leaves_the_environment_alone():
     assert pids == {os.getpid()} and threads == {float(os.environ.get("WARPWALK_THREADS", "-1"))}
 
 
-def test_process_pool_slices_rows_over_single_threaded_workers():
-    pids, threads = _whoami(ProcessPoolBackend(2))
+def test_process_pool_slices_rows_over_single_threaded_workers(tmp_path):
+    pids, threads = _whoami(ProcessPoolBackend(2), meet=[str(tmp_path), 2])
     assert len(pids) == 2 and os.getpid() not in pids and threads == {1.0}
 
 
-def test_dask_slices_rows_over_single_threaded_workers(dask_cluster):
-    pids, threads = _whoami(DaskBackend(dask_cluster.scheduler_address))
+def test_dask_slices_rows_over_single_threaded_workers(dask_cluster, tmp_path):
+    pids, threads = _whoami(DaskBackend(dask_cluster.scheduler_address), meet=[str(tmp_path), 2])
     assert len(pids) == 2 and os.getpid() not in pids and threads == {1.0}
 
 
