@@ -1,8 +1,9 @@
 """Recording: a simulation sampled at a frame rate, for USD export and plots.
 
-A walk's frame k is the physics step nearest k / fps (``warpwalk.run_walks``;
-at most one frame per step); ``simulate`` records every ``record_every`` steps. Body poses are the world pose of each body frame
-(origin at the body's centre of mass, axes aligned with the world at rest).
+A walk's frame k is the physics step nearest k / fps (``warpwalk.run_walks``; at
+most one frame per step); ``simulate`` records every ``record_every`` steps. Body
+poses are the world pose of each body frame (origin at the body's centre of mass,
+axes aligned with the world at rest).
 """
 
 from __future__ import annotations
