@@ -16,6 +16,7 @@ from warpwalk.kernels.controller import (
     drag_at_command,
     drag_tilt_offset,
     ipm_step_offset,
+    pd_torque,
     swing_blend,
 )
 from warpwalk.kernels.walk_types import CommandArrays
@@ -436,3 +437,42 @@ def test_swing_blend_starts_at_the_start_and_lands_without_speed():
     h = 1e-6
     np.testing.assert_allclose((blend(1.0) - blend(1.0 - h)) / h, 0.0, atol=1e-5)
     np.testing.assert_allclose((blend(h) - blend(0.0)) / h, 2 * (target - start), rtol=1e-5)
+
+
+def test_pd_torque_is_minus_the_gradient_of_its_spring_energy():
+    """PD toward a target orientation (frame = world): the kp part is minus the gradient of
+    U = kp/2 |rotvec(q^-1 q_target)|^2 for world rotations of the child (finite differences); the kd
+    part drives the relative angular velocity toward its target."""
+    rng = np.random.default_rng(3)
+    kp, kd = 300.0, 30.0
+
+    def unit(v):
+        return v / np.linalg.norm(v)
+
+    def qmul(a, b):  # (x, y, z, w)
+        va, wa, vb, wb = a[:3], a[3], b[:3], b[3]
+        return np.concatenate([wa * vb + wb * va + np.cross(va, vb), [wa * wb - va @ vb]])
+
+    def energy(q, target):
+        e = qmul(q * [-1, -1, -1, 1], target)
+        e = e if e[3] >= 0 else -e
+        return 0.5 * kp * (2 * np.arctan2(np.linalg.norm(e[:3]), e[3])) ** 2
+
+    def exp(phi):
+        a = np.linalg.norm(phi)
+        return np.concatenate([np.sin(a / 2) * phi / a, [np.cos(a / 2)]])
+
+    checked = 0
+    while checked < 10:
+        q, target = unit(rng.normal(size=4)), unit(rng.normal(size=4))
+        if abs(qmul(q * [-1, -1, -1, 1], target)[3]) < 0.2:  # keep the error below ~2.7 rad (away from pi)
+            continue
+        checked += 1
+        w, w_target = rng.normal(size=3), rng.normal(size=3)
+        tq = lambda ww, wt: np.array(pd_torque(wp.quatd(*q), wp.quatd(*q), wp.quatd(*target), wp.vec3d(*ww),  # noqa: E731
+                                               wp.vec3d(*wt), f64(kp), f64(kd)))  # fmt: skip
+        spring = tq(np.zeros(3), np.zeros(3))
+        h = 1e-6
+        grad = [(energy(qmul(exp(h * e), q), target) - energy(qmul(exp(-h * e), q), target)) / (2 * h) for e in np.eye(3)]
+        np.testing.assert_allclose(spring, -np.array(grad), rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(tq(w, w_target) - spring, kd * (w_target - w), rtol=1e-12, atol=1e-12)
