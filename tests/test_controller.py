@@ -5,7 +5,7 @@ import pytest
 import warp as wp
 
 import warpwalk as ww
-from conftest import axis_angle_quat, standing_pose
+from conftest import WalkStepper, axis_angle_quat, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
@@ -476,3 +476,25 @@ def test_pd_torque_is_minus_the_gradient_of_its_spring_energy():
         grad = [(energy(qmul(exp(h * e), q), target) - energy(qmul(exp(-h * e), q), target)) / (2 * h) for e in np.eye(3)]
         np.testing.assert_allclose(spring, -np.array(grad), rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(tq(w, w_target) - spring, kd * (w_target - w), rtol=1e-12, atol=1e-12)
+
+
+def test_stance_swaps_on_swing_foot_contact_after_half_a_step(model, ctrl):
+    """SPEC 6.1 as stated in the README: the stance swaps at a control step iff the phase before it
+    was past 0.5 and the swing foot (and toes) had more than 20 N of ground force, or the phase had
+    reached 1; the new step starts at phase dt / T. Checked at every control step of 3 s of walking."""
+    walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
+    cb, names = model.contact_body.numpy(), model.body_names
+    feet = [np.isin(cb, [names.index(f"{s}Foot"), names.index(f"{s}Toes")]) for s in "lr"]  # contact points per side
+    step_time = float(ctrl.params[PARAM_NAMES.index("step_time")])
+    phase, stance, swaps = walker.cs.phase.numpy()[0], walker.cs.stance.numpy()[0], 0
+    for _ in range(int(3.0 / model.timestep)):
+        walker.step()
+        swing_force = walker.data.contact_normal_force.numpy()[0][feet[1 - stance]].sum()
+        new_stance, new_phase = walker.cs.stance.numpy()[0], walker.cs.phase.numpy()[0]
+        expected = (phase > 0.5 and swing_force > 20.0) or phase >= 1.0
+        assert (new_stance != stance) == expected, (phase, swing_force)
+        if expected:
+            assert new_phase == pytest.approx(model.timestep / step_time, rel=1e-12)
+            swaps += 1
+        phase, stance = new_phase, new_stance
+    assert swaps >= 4  # a step about every 0.54 s

@@ -3,20 +3,14 @@ the kernel's metric accumulation against a numpy re-computation from one step's 
 
 import numpy as np
 import pytest
-import warp as wp
 
 import warpwalk as ww
+from conftest import WalkStepper
 from warpwalk import objective as O
 from warpwalk import walk as W
-from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import load_controller
 from warpwalk.dynamics import quat_rotate
-from warpwalk.kernels import walk as K
-from warpwalk.kernels.walk_types import CommandArrays
-from warpwalk.launch import launch
-from warpwalk.liquid import LiquidSchedule, liquid_arrays
-from warpwalk.schedule import schedule_arrays
-from warpwalk.state import State, make_data
+from warpwalk.liquid import LiquidSchedule
 
 
 @pytest.fixture(scope="module")
@@ -114,14 +108,9 @@ def test_penalty_notes():
 
 def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):
     """One step of the walking kernel from (q0, qd0) with the warm-up off: (metrics, data)."""
-    state, data = State(model, q0, qd0), make_data(model, 1)
-    arrays = ctrl.candidates()
-    arrays.warmup = 0.0
-    cs, cd, met = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1), W._metrics(1)
-    args = [model.arrays, liquid_arrays([liquid]), ball_arrays([NO_BALLS], [0.7]), arrays,
-            schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, met, 1]  # fmt: skip
-    launch(K.simulate_walk, 1, args)
-    return met, data
+    walker = WalkStepper(model, ctrl, cmds, liquid, q0, qd0)
+    walker.step()
+    return walker.metrics, walker.data
 
 
 def _quat_rotvec(q):
@@ -134,21 +123,15 @@ def _quat_rotvec(q):
 def test_desired_acceleration_counts_every_joint_target(model, ctrl):
     """f_acc's desired part over three control steps from a standing start (no stance swap): the
     second difference of every joint's target, the swing hip and knee IK targets included."""
-    cmds = [W.CommandSchedule.make(speed=0.7)]
-    q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
-    state, data = State(model, q0, qd0), make_data(model, 1)
-    arrays = ctrl.candidates()
-    arrays.warmup = 0.0
-    cs, cd, met = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1), W._metrics(1)
-    args = [model.arrays, liquid_arrays([LiquidSchedule.make(level=0.0)]), ball_arrays([NO_BALLS], [0.7]), arrays,
-            schedule_arrays(cmds, CommandArrays), cs, cd, state.arrays, data, met, 1]  # fmt: skip
+    walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
+    cd, met, data = walker.cd, walker.metrics, walker.data
     targets, accel = [], []
     for _ in range(3):
-        launch(K.simulate_walk, 1, args)
+        walker.step()
         root = cd.role_target.numpy()[0, 0]  # the pelvis target (role 0)
         targets.append(np.concatenate([[root], cd.body_target.numpy()[0, 1:]]))
         accel.append((met.accel.numpy()[0], 0.75 * np.abs(data.qdd.numpy()[0, 6:]).sum() * model.timestep))
-    assert (cs.steps.numpy()[0], cs.stance.numpy()[0]) == (0, 0)
+    assert (walker.cs.steps.numpy()[0], walker.cs.stance.numpy()[0]) == (0, 0)
     x = _quat_rotvec(np.array(targets))
     dt = model.timestep
     desired = 0.25 * np.abs((x[2] - 2 * x[1] + x[0]) / dt**2).sum() * dt
