@@ -498,3 +498,26 @@ def test_stance_swaps_on_swing_foot_contact_after_half_a_step(model, ctrl):
             swaps += 1
         phase, stance = new_phase, new_stance
     assert swaps >= 4  # a step about every 0.54 s
+
+
+def test_targets_compose_components_in_order_and_mirror_by_stance(model, ctrl):
+    """compute_targets at the first control step (phase 0, left stance): the swing shoulder's target
+    is R_x(0.25) R_z(1.5) R_x(0.4) (walk.toml: its components in file order, the z one negated at left
+    stance: -1.5 -> 1.5), on the right upper arm; the stance shoulder's mirrors it on the left arm."""
+    walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
+    walker.step()
+    target = walker.cd.body_target.numpy()[0]  # Warp (x, y, z, w)
+
+    def rot(axis, angle):
+        return axis_angle_quat(axis, angle)[[1, 2, 3, 0]]
+
+    def qmul(a, b):
+        va, wa, vb, wb = a[:3], a[3], b[:3], b[3]
+        return np.concatenate([wa * vb + wb * va + np.cross(va, vb), [wa * wb - va @ vb]])
+
+    x, z = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
+    swing = qmul(rot(x, 0.25), qmul(rot(z, 1.5), rot(x, 0.4)))
+    stance = qmul(rot(x, -0.25), qmul(rot(z, -1.5), rot(x, 0.4)))  # STANCE_Shoulder: z +1.5 reversed at left stance
+    for body, expected in (("rUpperArm", swing), ("lUpperArm", stance)):
+        got = target[model.body_index(body)]
+        assert min(np.abs(got - expected).max(), np.abs(got + expected).max()) < 1e-12, body
