@@ -9,6 +9,7 @@ from conftest import WalkStepper, axis_angle_quat, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
+from warpwalk.dynamics import quat_rotate
 from warpwalk.kernels import controller_probe as P
 from warpwalk.kernels.controller import (
     apparent_gravity,
@@ -69,10 +70,10 @@ def walking_pose(model, rng):
     return q
 
 
-def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), torques=None, params=None):
-    """Run one controller stage; returns (tau (nv,), stance-hip/pelvis vector, joint torques (nb, 3),
-    ground normal force per contact point (ncp,))."""
-    state = State(model, q[None])
+def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), torques=None, params=None, qd=None):
+    """Run one controller stage at (q, qd (default 0)); returns (tau (nv,), stance-hip/pelvis vector, joint
+    torques (nb, 3), ground normal force per contact point (ncp,))."""
+    state = State(model, q[None], None if qd is None else qd[None])
     data = make_data(model, 1)
     cmds = [W.CommandSchedule()]
     cs, cd = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1)
@@ -202,6 +203,37 @@ def test_stance_hip_rule_gives_pelvis_its_pd_torque(model, ctrl, sink):
         np.testing.assert_allclose(after[hips[1]] - torques[hips[1]], (1 - ratio) * makeup, atol=1e-9)
         other = [i for i in range(1, model.nb) if i not in hips]
         np.testing.assert_array_equal(after[other], torques[other])  # only the hips change
+
+
+def test_stance_hip_damping_and_twist_bound(model, ctrl):
+    """On top of the SIMBICON torque: Cartwheel's damping c |w| w (w: pelvis minus thigh angular
+    velocity, its direction kept and its size capped at max_velocity in the vector, not in |w|), then
+    the twist part (thigh y axis) bounded by max_twist."""
+    rng = np.random.default_rng(5)
+    q = walking_pose(model, rng)
+    q[1] += 0.3
+    qd = rng.normal(size=model.nv) * 5.0
+    torques = np.random.default_rng(6).normal(size=(model.nb, 3)) * 20
+    hip = model.body_index("lUpperLeg")  # stance hip at left stance
+    fk = ww.forward_kinematics(model, q, qd)
+    w = fk["omega"][0, 0] - fk["omega"][0, hip]
+    w_rot = fk["quat"][0, hip]  # thigh orientation (w, x, y, z)
+
+    def hip_torque(damping, max_twist):
+        params = ctrl.params.copy()
+        params[PARAM_NAMES.index("stance_hip.damping")] = damping
+        params[PARAM_NAMES.index("stance_hip.max_twist")] = max_twist
+        return run_probe(model, ctrl, q, P.STAGE_STANCE_HIP, 0, torques=torques, params=params, qd=qd)[2][hip]
+
+    plain = hip_torque(0.0, 1e9)
+    speed, vmax = np.linalg.norm(w), ctrl.config.stance_hip.max_velocity
+    assert speed > vmax  # the cap is exercised
+    np.testing.assert_allclose(hip_torque(40.0, 1e9) - plain, 40.0 * speed * w * vmax / speed, rtol=1e-10, atol=1e-9)
+    conj = w_rot * np.array([1, -1, -1, -1])
+    local = quat_rotate(conj, plain)
+    assert abs(local[1]) > 2.0
+    bounded = quat_rotate(w_rot, np.array([local[0], np.clip(local[1], -2.0, 2.0), local[2]]))
+    np.testing.assert_allclose(hip_torque(0.0, 2.0), bounded, rtol=1e-10, atol=1e-9)
 
 
 def _leg_ik(model, hip, targets, normal=(1.0, 0.0, 0.0)):
