@@ -5,7 +5,7 @@ import pytest
 import warp as wp
 
 import warpwalk as ww
-from conftest import WalkStepper, axis_angle_quat, standing_pose
+from conftest import WalkStepper, axis_angle_quat, qmul, quat_exp, rotvec, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
@@ -42,13 +42,6 @@ def _rotate(quat, v):
     return v + w * t + np.cross(u, t)
 
 
-def _qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])  # fmt: skip
-
-
 def perturbed(model, q, dof, eps):
     """q moved by eps along velocity DOF ``dof`` (ball joints: child-frame rotation)."""
     q = q.copy()
@@ -56,7 +49,7 @@ def perturbed(model, q, dof, eps):
     b = int(np.searchsorted(ds, dof, side="right") - 1)
     k, s = dof - ds[b], qs[b]
     if model.joint_types[b] == "ball":
-        q[s : s + 4] = _qmul(q[s : s + 4], axis_angle_quat(np.eye(3)[k], eps))
+        q[s : s + 4] = qmul(q[s : s + 4], axis_angle_quat(np.eye(3)[k], eps))
     else:
         q[s + k] += eps
     return q
@@ -118,7 +111,7 @@ def test_gravity_compensation_is_gradient_of_weight_minus_buoyancy(model, ctrl, 
         # the buoyancy centre moves with its body: rotate its offset by the change of body orientation
         centres = []
         for i in range(model.nb):
-            q_rel = _qmul(fk["quat"][0, i], fk0["quat"][0, i] * np.array([1, -1, -1, -1]))
+            q_rel = qmul(fk["quat"][0, i], fk0["quat"][0, i] * np.array([1, -1, -1, -1]))
             centres.append(fk["pos"][0, i] + _rotate(q_rel, lever[i]))
         return (mass * G * fk["pos"][0, :, 1]).sum() - (B * np.array(centres)[:, 1]).sum()
 
@@ -179,7 +172,7 @@ def test_stance_hip_rule_gives_pelvis_its_pd_torque(model, ctrl, sink):
     if sink:  # standing, pressed into the ground, turned from the heading: both feet bear load
         q = standing_pose(model)
         q[1] -= sink
-        q[3:7] = _qmul(axis_angle_quat([0.0, 1.0, 0.0], 0.1), q[3:7])
+        q[3:7] = qmul(axis_angle_quat([0.0, 1.0, 0.0], 0.1), q[3:7])
     else:
         q[1] += 0.3
     torques = np.random.default_rng(4).normal(size=(model.nb, 3)) * 20
@@ -249,7 +242,7 @@ def _ankle_after_ik(model, q, rot, angle):
     th, sh, ft = model.body_index("rUpperLeg"), model.body_index("rLowerLeg"), model.body_index("rFoot")
     qs = model.body_q_start.numpy()
     qq = q.copy()
-    qq[qs[th] : qs[th] + 4] = _qmul(q[3:7] * np.array([1, -1, -1, -1]), rot)  # thigh relative to the pelvis
+    qq[qs[th] : qs[th] + 4] = qmul(q[3:7] * np.array([1, -1, -1, -1]), rot)  # thigh relative to the pelvis
     qq[qs[sh]] = angle
     fk = ww.forward_kinematics(model, qq)
     return fk["pos"][0, sh] + _rotate(fk["quat"][0, sh], model.body_anchor_parent.numpy()[ft])
@@ -481,31 +474,25 @@ def test_pd_torque_is_minus_the_gradient_of_its_spring_energy():
     def unit(v):
         return v / np.linalg.norm(v)
 
-    def qmul(a, b):  # (x, y, z, w)
-        va, wa, vb, wb = a[:3], a[3], b[:3], b[3]
-        return np.concatenate([wa * vb + wb * va + np.cross(va, vb), [wa * wb - va @ vb]])
+    def energy(q, target):  # (w, x, y, z)
+        return 0.5 * kp * (np.linalg.norm(rotvec(qmul(q * [1, -1, -1, -1], target)))) ** 2
 
-    def energy(q, target):
-        e = qmul(q * [-1, -1, -1, 1], target)
-        e = e if e[3] >= 0 else -e
-        return 0.5 * kp * (2 * np.arctan2(np.linalg.norm(e[:3]), e[3])) ** 2
-
-    def exp(phi):
-        a = np.linalg.norm(phi)
-        return np.concatenate([np.sin(a / 2) * phi / a, [np.cos(a / 2)]])
+    def warp_quat(q):
+        return wp.quatd(*q[[1, 2, 3, 0]])
 
     checked = 0
     while checked < 10:
         q, target = unit(rng.normal(size=4)), unit(rng.normal(size=4))
-        if abs(qmul(q * [-1, -1, -1, 1], target)[3]) < 0.2:  # keep the error below ~2.7 rad (away from pi)
+        if abs(qmul(q * [1, -1, -1, -1], target)[0]) < 0.2:  # keep the error below ~2.7 rad (away from pi)
             continue
         checked += 1
         w, w_target = rng.normal(size=3), rng.normal(size=3)
-        tq = lambda ww, wt: np.array(pd_torque(wp.quatd(*q), wp.quatd(*q), wp.quatd(*target), wp.vec3d(*ww),  # noqa: E731
+        tq = lambda ww, wt: np.array(pd_torque(warp_quat(q), warp_quat(q), warp_quat(target), wp.vec3d(*ww),  # noqa: E731
                                                wp.vec3d(*wt), f64(kp), f64(kd)))  # fmt: skip
         spring = tq(np.zeros(3), np.zeros(3))
         h = 1e-6
-        grad = [(energy(qmul(exp(h * e), q), target) - energy(qmul(exp(-h * e), q), target)) / (2 * h) for e in np.eye(3)]
+        grad = [(energy(qmul(quat_exp(h * e), q), target) - energy(qmul(quat_exp(-h * e), q), target)) / (2 * h)
+                for e in np.eye(3)]  # fmt: skip
         np.testing.assert_allclose(spring, -np.array(grad), rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(tq(w, w_target) - spring, kd * (w_target - w), rtol=1e-12, atol=1e-12)
 
@@ -538,15 +525,8 @@ def test_targets_compose_components_in_order_and_mirror_by_stance(model, ctrl):
     stance: -1.5 -> 1.5), on the right upper arm; the stance shoulder's mirrors it on the left arm."""
     walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
     walker.step()
-    target = walker.cd.body_target.numpy()[0]  # Warp (x, y, z, w)
-
-    def rot(axis, angle):
-        return axis_angle_quat(axis, angle)[[1, 2, 3, 0]]
-
-    def qmul(a, b):
-        va, wa, vb, wb = a[:3], a[3], b[:3], b[3]
-        return np.concatenate([wa * vb + wb * va + np.cross(va, vb), [wa * wb - va @ vb]])
-
+    target = walker.cd.body_target.numpy()[0][:, [3, 0, 1, 2]]  # Warp (x, y, z, w) -> (w, x, y, z)
+    rot = axis_angle_quat
     x, z = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
     swing = qmul(rot(x, 0.25), qmul(rot(z, 1.5), rot(x, 0.4)))
     stance = qmul(rot(x, -0.25), qmul(rot(z, -1.5), rot(x, 0.4)))  # STANCE_Shoulder: z +1.5 reversed at left stance

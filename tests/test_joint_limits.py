@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from conftest import qmul, quat_exp, rotvec
 from warpwalk.kernels.joints import JOINT_BALL, JOINT_HINGE, joint_limit_forces
 from warpwalk.runtime import DEVICE
 
@@ -35,23 +36,6 @@ def kernel_torques(jtype, q, qd, damping=D, lower=LOWER, upper=UPPER):
     return tau.numpy()
 
 
-def qmul(a, b):
-    """Hamilton product of (w, x, y, z) quaternions."""
-    w1, v1, w2, v2 = a[0], a[1:], b[0], b[1:]
-    return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
-
-
-def rotvec(q):
-    q = q if q[0] >= 0 else -q
-    s = np.linalg.norm(q[1:])
-    return np.zeros(3) if s < 1e-15 else 2 * np.arctan2(s, q[0]) * q[1:] / s
-
-
-def exp(phi):
-    a = np.linalg.norm(phi)
-    return np.array([1.0, 0, 0, 0]) if a == 0 else np.concatenate([[np.cos(a / 2)], np.sin(a / 2) * phi / a])
-
-
 def angles(r):
     """(swing1, swing2, twist) of r = swing * twist, twist about TWIST, swing components along SWING
     and SWING x TWIST."""
@@ -72,7 +56,7 @@ def random_violations(n, rng):
     """Ball rotations with at least one angle past its limit (child-frame rotation vectors up to 1.5 rad)."""
     out = []
     while len(out) < n:
-        r = exp(rng.uniform(-1.5, 1.5, 3))
+        r = quat_exp(rng.uniform(-1.5, 1.5, 3))
         if energy(r) > 1.0:
             out.append(r)
     return np.array(out)
@@ -84,8 +68,8 @@ def test_ball_limit_torque_is_minus_the_energy_gradient():
     tau = kernel_torques(JOINT_BALL, q, np.zeros((len(q), 3)))
     h = 1e-6
     for r, t in zip(q, tau):
-        # qd of a ball joint is the child-frame angular velocity: perturb r -> r exp(h e_k)
-        grad = [(energy(qmul(r, exp(h * e))) - energy(qmul(r, exp(-h * e)))) / (2 * h) for e in np.eye(3)]
+        # qd of a ball joint is the child-frame angular velocity: perturb r -> r quat_exp(h e_k)
+        grad = [(energy(qmul(r, quat_exp(h * e))) - energy(qmul(r, quat_exp(-h * e)))) / (2 * h) for e in np.eye(3)]
         np.testing.assert_allclose(t, -np.array(grad), rtol=1e-5, atol=1e-4 * K)
     assert np.abs(tau).max() > 10.0  # the limits really pushed
 
@@ -106,15 +90,15 @@ def test_ball_limit_damping_acts_on_the_angles_rates():
     tau = kernel_torques(JOINT_BALL, q, qd, damping=5.0)
     h = 1e-6
     for r, w, t in zip(q, qd, tau):
-        jac = np.stack([(angles(qmul(r, exp(h * e))) - angles(qmul(r, exp(-h * e)))) / (2 * h) for e in np.eye(3)], 1)
-        rate = (angles(qmul(r, exp(h * w))) - angles(qmul(r, exp(-h * w)))) / (2 * h)  # d angles / dt
+        jac = np.stack([(angles(qmul(r, quat_exp(h * e))) - angles(qmul(r, quat_exp(-h * e)))) / (2 * h) for e in np.eye(3)], 1)
+        rate = (angles(qmul(r, quat_exp(h * w))) - angles(qmul(r, quat_exp(-h * w)))) / (2 * h)  # d angles / dt
         np.testing.assert_allclose(jac @ w, rate, atol=1e-6)
         f = [soft(a, v, lo, hi, 5.0) for a, v, lo, hi in zip(angles(r), rate, LOWER, UPPER)]
         np.testing.assert_allclose(t, jac.T @ f, rtol=1e-5, atol=1e-4 * K)
 
 
 def test_ball_within_limits_has_no_torque():
-    q = np.array([exp(np.array([0.2, -0.1, 0.15])), [1.0, 0, 0, 0]])
+    q = np.array([quat_exp(np.array([0.2, -0.1, 0.15])), [1.0, 0, 0, 0]])
     assert not kernel_torques(JOINT_BALL, q, np.ones((2, 3))).any()
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import WalkStepper
+from conftest import WalkStepper, rotvec
 from warpwalk import objective as O
 from warpwalk import walk as W
 from warpwalk.controller import load_controller
@@ -113,13 +113,6 @@ def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):
     return walker.metrics, walker.data
 
 
-def _quat_rotvec(q):
-    """Rotation vectors of Warp (x, y, z, w) quaternions (..., 4)."""
-    q = np.where(q[..., 3:4] < 0, -q, q)
-    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
-    return 2 * np.arctan2(s, q[..., 3:4]) * q[..., :3] / np.maximum(s, 1e-300)
-
-
 def test_desired_acceleration_counts_every_joint_target(model, ctrl):
     """f_acc's desired part over three control steps from a standing start (no stance swap): the
     second difference of every joint's target, the swing hip and knee IK targets included."""
@@ -132,7 +125,7 @@ def test_desired_acceleration_counts_every_joint_target(model, ctrl):
         targets.append(np.concatenate([[root], cd.body_target.numpy()[0, 1:]]))
         accel.append((met.accel.numpy()[0], 0.75 * np.abs(data.qdd.numpy()[0, 6:]).sum() * model.timestep))
     assert (walker.cs.steps.numpy()[0], walker.cs.stance.numpy()[0]) == (0, 0)
-    x = _quat_rotvec(np.array(targets))
+    x = rotvec(np.array(targets)[..., [3, 0, 1, 2]])  # Warp (x, y, z, w) -> (w, x, y, z)
     dt = model.timestep
     desired = 0.25 * np.abs((x[2] - 2 * x[1] + x[0]) / dt**2).sum() * dt
     thigh, shank = (model.body_index(n) for n in ("rUpperLeg", "rLowerLeg"))  # swing leg at left stance

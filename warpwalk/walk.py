@@ -272,12 +272,17 @@ def _window_speed(result: WalkResult, window: float) -> None:
     s, m = result.series, result.metrics
     t = s["time"]
     k0 = int(np.searchsorted(t, t[-1] - window - 1e-9))
-    span = s["window_time"][-1] - s["window_time"][k0]
-    span = np.where(span > 0, span, np.nan)  # all of it within the warm-up: no measure
-    m["mean_speed"] = (s["distance"][-1] - s["distance"][k0]) / span
-    m["desired_speed"] = (s["desired_distance"][-1] - s["desired_distance"][k0]) / span
+    _set_speeds(m, s["distance"][-1] - s["distance"][k0], s["desired_distance"][-1] - s["desired_distance"][k0],
+                s["window_time"][-1] - s["window_time"][k0])  # fmt: skip
+
+
+def _set_speeds(m: dict, distance, desired, span) -> None:
+    """m's mean and desired sagittal speeds [m/s] and relative speed error from the distances [m]
+    covered in ``span`` [s] after the warm-up (NaN where span is 0), and ``speed_window`` = span."""
+    per = np.where(span > 0, span, np.nan)
+    m["mean_speed"], m["desired_speed"] = distance / per, desired / per
     m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
-    m["speed_window"] = span
+    m["speed_window"] = np.asarray(span, float).copy()
 
 
 def require_window(duration: float, warmup: float, what: str) -> None:
@@ -296,12 +301,9 @@ def require_frame_rate(fps: float, dt: float) -> None:
 def _metric_dict(metrics, cs, state) -> dict[str, np.ndarray]:
     """Metrics of the candidates; the window means are NaN where the walk ended within its warm-up."""
     m = {k: getattr(metrics, k).numpy().copy() for k in MetricArrays.vars}
+    _set_speeds(m, m["distance"], m["desired_distance"], m["window_time"])
     win = np.where(m["window_time"] > 0, m["window_time"], np.nan)
-    m["mean_speed"] = m["distance"] / win
     m["mean_coronal_speed"] = m["coronal_distance"] / win
-    m["desired_speed"] = m["desired_distance"] / win
-    m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
-    m["speed_window"] = m["window_time"].copy()  # [s] the mean speeds are over
     m["mean_delta"] = m["delta_sum"] / win
     m["steps"] = cs.steps.numpy().copy()
     m["delta"] = cs.delta.numpy().copy()
