@@ -87,3 +87,11 @@ def test_best_parameters_replay_without_falling(quick):
         assert not s["fell"] and not s["failed"], best.name
         assert s["level"] == stored["cell"]["level"] and s["desired_speed"] == pytest.approx(stored["cell"]["speed"])
         assert s["mean_speed"] == pytest.approx(stored["metrics"]["mean_speed"], abs=1e-12)  # the same walk
+
+
+def test_outputs_bit_identical_to_the_reference(quick):
+    """quick.toml's history and best files hash to the digest recorded in tests/data/reference_walks.npz."""
+    import numpy as np
+    from test_bit_identical import DATA, sweep_digest
+
+    assert np.array_equal(sweep_digest(outputs(quick)), np.load(DATA)["quick/digest"])
