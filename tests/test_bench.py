@@ -5,7 +5,8 @@ import json
 import pytest
 
 from conftest import run_cli
-from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, format_table, run_bench
+from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, run_bench
+from warpwalk.commands.bench import format_table
 from warpwalk.errors import UserError
 from warpwalk.provenance import warp_version
 

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import tiny_sweep_toml
 from test_export import assert_one_line_error, run_main
-from warpwalk import cli
+from warpwalk.commands import cli
 from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_sweep
 from warpwalk.objective import NORMED, NORMS
 from warpwalk.replay import read_sweep_dir

@@ -11,9 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from warpwalk import cli, load_controller
+from warpwalk import load_controller
 from warpwalk.envelope import SWITCH_RAMP, Cell, envelope_grid, envelope_walks, meets_target, run_envelope
-from warpwalk.envelope_command import format_envelope, parse_liquids
+from warpwalk.commands import cli
+from warpwalk.commands.envelope import format_envelope, parse_liquids
 from warpwalk.envelope_plot import plot_envelope
 from warpwalk.liquid import LiquidSchedule, liquid_wrench, load_liquid
 from warpwalk.walk import CommandSchedule, run_walks

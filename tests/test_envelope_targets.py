@@ -9,7 +9,7 @@ import pytest
 
 from warpwalk.controller import load_controller
 from warpwalk.envelope import run_envelope
-from warpwalk.envelope_command import parse_liquids
+from warpwalk.commands.envelope import parse_liquids
 
 # (speeds [m/s], levels [m], liquids RHO:MU in the seed's drag model)
 GRIDS = [

@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 from pxr import Usd
 
-from warpwalk import cli, export_command, walk_command
+from warpwalk.commands import cli
+from warpwalk.commands import export as export_command
+from warpwalk.commands import walk as walk_command
 from warpwalk.liquid import load_liquid
 from warpwalk.replay import load_params, read_sweep_dir, replay_walks
 

@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from warpwalk import cli, registry, walk_command
+from warpwalk import registry
+from warpwalk.commands import cli
+from warpwalk.commands import walk as walk_command
 from warpwalk.controller import default_controller_path
 
 from conftest import tiny_sweep_toml
@@ -165,7 +167,7 @@ def test_bad_controller_files_are_refused(tmp_path, capsys, no_walk, old, new, n
 
 
 def test_help_and_argument_errors_do_not_import_warp():
-    code = ("import sys, contextlib, io\nfrom warpwalk import cli\n"
+    code = ("import sys, contextlib, io\nfrom warpwalk.commands import cli\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             "    try:\n        cli.main(['--help'])\n    except SystemExit:\n        pass\n"
             "with contextlib.redirect_stderr(io.StringIO()):\n"

@@ -5,7 +5,9 @@ import math
 
 import pytest
 
-from warpwalk import cli, jsonout, walk_command
+from warpwalk import jsonout
+from warpwalk.commands import cli
+from warpwalk.commands import walk as walk_command
 
 
 def strict_loads(text: str):

@@ -115,7 +115,7 @@ def test_a_full_disk_during_a_sweep_names_the_file(toy_config, tmp_path, capsys)
 
 
 def cli_main(*argv) -> int:
-    from warpwalk import cli
+    from warpwalk.commands import cli
 
     return cli.main([str(a) for a in argv])
 

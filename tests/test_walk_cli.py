@@ -6,7 +6,8 @@ import pytest
 
 from conftest import run_cli
 from warpwalk.provenance import warp_version
-from warpwalk.walk_command import CONVERGED_WINDOW, format_summary
+from warpwalk.commands.walk import format_summary
+from warpwalk.summary import CONVERGED_WINDOW
 
 DOCUMENTED_KEYS = {
     "fell", "failed", "mean_speed", "speed_error", "steps", "unstable_steps", "max_stance_slip_m", "energy",

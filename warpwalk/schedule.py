@@ -21,14 +21,14 @@ Knots = tuple[tuple[float, float], ...]
 
 
 def parse_schedule(text: str, name: str, signed: bool = False) -> Knots:
-    """``"0.5"`` -> constant; ``"0:0.2,30:0.8"`` -> knots. Errors are one-line UserErrors."""
+    """``"0.5"`` -> constant; ``"0:0.2,30:0.8"`` -> knots. Errors are one-line UserErrors naming ``name``."""
     try:
         if ":" not in text:
             knots = ((0.0, float(text)),)
         else:
             knots = tuple((float(t), float(v)) for t, v in (item.split(":") for item in text.split(",")))
     except ValueError:
-        raise UserError(f"--{name}: expected a number or t:value pairs like 0:0.2,30:0.8, got {text!r}") from None
+        raise UserError(f"{name}: expected a number or t:value pairs like 0:0.2,30:0.8, got {text!r}") from None
     return check_knots(knots, name, signed)
 
 

@@ -10,8 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import UserError
-from .jsonout import dumps
+from ..errors import UserError
+from ..jsonout import dumps
 
 
 class _Parser(argparse.ArgumentParser):
@@ -22,8 +22,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_mjcf(args) -> int:
-    from .mjcf import export_mjcf
-    from .model import load_character
+    from ..mjcf import export_mjcf
+    from ..model import load_character
 
     path = export_mjcf(load_character(args.character), args.path)
     print(f"wrote {path}")
@@ -31,7 +31,7 @@ def _cmd_mjcf(args) -> int:
 
 
 def _cmd_walk(args) -> int:
-    from .walk_command import format_summary, run_walk_command
+    from .walk import format_summary, run_walk_command
 
     summary = run_walk_command(args)
     print(dumps(summary) if args.json else format_summary(summary))
@@ -39,7 +39,7 @@ def _cmd_walk(args) -> int:
 
 
 def _cmd_envelope(args) -> int:
-    from .envelope_command import format_envelope, run_envelope_command
+    from .envelope import format_envelope, run_envelope_command
 
     report, cells = run_envelope_command(args)
     print(dumps(report) if args.json else format_envelope(report, cells))
@@ -48,7 +48,7 @@ def _cmd_envelope(args) -> int:
 
 def _check_workers(args):
     """The Dask options of a sweep command (``warpwalk.workers.DaskOptions``), after checking --workers."""
-    from .workers import DaskOptions
+    from ..workers import DaskOptions
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: must be >= 1, got {args.workers}")
@@ -58,7 +58,7 @@ def _check_workers(args):
 
 
 def _cmd_optimize(args) -> int:
-    from .sweep import run_sweep
+    from ..sweep import run_sweep
 
     dask = _check_workers(args)
     summary = run_sweep(args.sweep, args.out, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
@@ -70,8 +70,8 @@ def _cmd_optimize(args) -> int:
 def _format_sweep(summary: dict, out) -> str:
     """One line per run: its best fitness, what a penalty in it stands for (walking objective) and its
     failed simulations; first the sweep's totals and the warp-lang version."""
-    from .objective import penalty_notes
-    from .replay import load_params
+    from ..objective import penalty_notes
+    from ..replay import load_params
 
     failed = summary.get("failed_evaluations", 0)
     lines = [f"sweep {summary.get('name', '')}: {len(summary.get('runs', []))} runs, {summary.get('evaluations', 0)} "
@@ -89,7 +89,7 @@ def _format_sweep(summary: dict, out) -> str:
 
 
 def _cmd_export(args) -> int:
-    from .export_command import format_exports, run_export
+    from .export import format_exports, run_export
 
     summaries = run_export(args)
     print(dumps(summaries, indent=1) if args.json else format_exports(summaries))
@@ -97,14 +97,14 @@ def _cmd_export(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .plot_command import run_plot
+    from .plot import run_plot
 
     print(f"wrote {run_plot(args.source, args.out)}")
     return 0
 
 
 def _cmd_combine(args) -> int:
-    from .combine import combine
+    from ..combine import combine
 
     s = combine(args.dirs, args.out, weights=args.weights, base=args.base)
     grid = f"speeds {', '.join(map(str, s['speeds']))} m/s x levels {', '.join(map(str, s['levels']))} m"
@@ -113,7 +113,7 @@ def _cmd_combine(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .calibrate import calibrate
+    from ..calibrate import calibrate
 
     dask = _check_workers(args)
     if args.generations is not None and args.generations < 1:
@@ -137,8 +137,9 @@ def _weights(text: str) -> tuple[float, float, float]:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import format_table, run_bench
-    from .limits import require_walk
+    from ..bench import run_bench
+    from .bench import format_table
+    from ..limits import require_walk
 
     require_walk(max(args.candidates), args.duration, what="--candidates")
     result = run_bench(candidates=args.candidates, duration=args.duration, mujoco=not args.no_mujoco,

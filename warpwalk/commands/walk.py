@@ -6,23 +6,19 @@ import argparse
 import math
 import time
 
-import numpy as np
+from .. import limits, ranges
+from ..balls import BallThrows
+from ..errors import UserError
+from ..files import output_group
+from ..liquid import SEED_LIQUID, LiquidSchedule, check_drag_model, load_liquid, viscosity_in
+from ..model import load_character
+from ..plots import check_png_path, plot_walk
+from ..replay import ParamsFile, load_params, sim_progress, walk_controller
+from ..schedule import parse_schedule
+from ..summary import CONVERGED_WINDOW, usd_metadata, walk_summary
+from ..usd_export import check_usd_path, export_usd
+from ..walk import CommandSchedule, load_walk_kernels, require_frame_rate, require_window, run_walks
 
-from . import __version__, limits, ranges
-from .balls import BallThrows
-from .errors import UserError
-from .files import output_group
-from .liquid import SEED_LIQUID, LiquidSchedule, check_drag_model, load_liquid, viscosity_in
-from .model import load_character
-from .plots import check_png_path, plot_walk
-from .provenance import warp_version
-from .replay import ParamsFile, load_params, sim_progress, walk_controller
-from .schedule import parse_schedule
-from .usd_export import check_usd_path, export_usd
-from .walk import CommandSchedule, load_walk_kernels, require_frame_rate, require_window, run_walks
-
-CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
-CONVERGED_WINDOW = 5.0  # s
 # options without a default in argparse (None: unset), filled in by with_defaults: [m/s], [m], [s]
 # (no --liquid: the seed's water, SEED_LIQUID)
 WALK_DEFAULTS = {"speed": "0.7", "level": "0", "duration": "20"}
@@ -42,10 +38,10 @@ def walk_inputs(args):
     """Commands, liquid and balls of a walk from its options (UserError on bad input, or on values
     outside their physical ranges, ``warpwalk.ranges``)."""
     commands = CommandSchedule.make(
-        speed=parse_schedule(args.speed, "speed", signed=True),
-        coronal_speed=parse_schedule(args.coronal_speed, "coronal-speed", signed=True),
-        step_width=parse_schedule(args.step_width, "step-width"),
-        heading=parse_schedule(args.heading, "heading", signed=True),
+        speed=parse_schedule(args.speed, "--speed", signed=True),
+        coronal_speed=parse_schedule(args.coronal_speed, "--coronal-speed", signed=True),
+        step_width=parse_schedule(args.step_width, "--step-width"),
+        heading=parse_schedule(args.heading, "--heading", signed=True),
     )
     ranges.check_speed_schedule("--speed", commands.speed)
     ranges.check_knots("--coronal-speed", commands.coronal_speed, ranges.CORONAL_SPEED)
@@ -54,9 +50,9 @@ def walk_inputs(args):
     drag_model = check_drag_model(args.drag_model, "--drag-model") if args.drag_model else preset.drag_model
     liquid = LiquidSchedule.make(
         drag_model,
-        level=parse_schedule(args.level, "level"),
-        density=parse_schedule(args.density, "density") if args.density else preset.density,
-        viscosity=parse_schedule(args.viscosity, "viscosity") if args.viscosity else preset.viscosity_in(drag_model),
+        level=parse_schedule(args.level, "--level"),
+        density=parse_schedule(args.density, "--density") if args.density else preset.density,
+        viscosity=parse_schedule(args.viscosity, "--viscosity") if args.viscosity else preset.viscosity_in(drag_model),
         drag_coefficient=preset.drag_coefficient,
     )
     ranges.check_knots("--level", liquid.level, ranges.LEVEL)
@@ -127,71 +123,6 @@ def run_walk_command(args) -> dict:
             plot_walk(model, res, args.plot, delta_max=controller.config.learning.delta_max)
             summary["plot"] = str(args.plot)
     return summary
-
-
-def usd_metadata(summary: dict, controller, params: ParamsFile | None) -> dict:
-    """customLayerData of a walk's USD: its summary, controller file and, from a parameter file, its
-    path, parameter names and values, and for a sweep's best file its run, desired speed [m/s] (the
-    cell's), fitness and objective metrics."""
-    meta = {**summary, "controller": str(controller or "default")}
-    if params:
-        meta.update(params_file=str(params.path), parameter_names=params.names,
-                    parameter_values=[float(v) for v in params.values])  # fmt: skip
-        if params.cell:
-            metrics = {k: v for k, v in (params.metrics or {}).items() if v is not None}
-            meta.update(run=params.run, speed=float(params.cell["speed"]), fitness=params.fitness,
-                        objective_metrics=metrics)  # fmt: skip
-    return {k: v for k, v in meta.items() if v is not None}
-
-
-def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: int = 0) -> dict:
-    """The documented JSON object of one walk: ``candidate`` of ``res``, walked in ``liquid`` with ``balls``."""
-    c = candidate
-    m = {k: v[c] for k, v in res.metrics.items() if np.ndim(v) == 1}
-    s = res.series
-    t = s["time"]
-    k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - 1e-9))
-    span = float(s["window_time"][-1, c] - s["window_time"][k0, c])  # 0: fallen (or failed) before the end window
-    end_error = None
-    if span > 0:
-        end_speed = (s["distance"][-1, c] - s["distance"][k0, c]) / span
-        end_desired = (s["desired_distance"][-1, c] - s["desired_distance"][k0, c]) / span
-        end_error = float(abs(end_speed - end_desired) / max(abs(end_desired), 1e-9))
-    sim = float(m["sim_seconds"])
-    return {
-        "fell": bool(m["fell"]),
-        "failed": bool(m["failed"]),
-        "fall_time": float(m["fall_time"]) if m["fell"] else None,
-        "mean_speed": float(m["mean_speed"]),
-        "desired_speed": float(m["desired_speed"]),
-        "speed_error": float(m["speed_error"]),
-        "speed_window_s": float(m["speed_window"]),
-        "mean_coronal_speed": float(m["mean_coronal_speed"]),
-        "end_speed_error": end_error,
-        "end_window_s": span if span > 0 else None,
-        "converged": bool(end_error is not None and end_error <= CONVERGED and not m["fell"]
-                          and span > 0.5 * CONVERGED_WINDOW),
-        "steps": int(m["steps"]),
-        "unstable_steps": int(m["unstable_steps"]),
-        "max_stance_slip_m": float(m["max_stance_slip"]),
-        "delta": float(m["delta"]),
-        "energy": float(m["energy"]),
-        "drag": float(m["drag"]),
-        "accel": float(m["accel"]),
-        "level": float(liquid.at(0.0)[0]),
-        "density": float(liquid.at(0.0)[1]),
-        "viscosity": float(liquid.at(0.0)[2]),
-        "drag_model": liquid.drag_model,
-        "added_mass": liquid.added_mass,
-        "liquid_changes": liquid.changes(),
-        "balls": balls.count,
-        "duration": duration,
-        "sim_seconds": sim,
-        "wall_seconds": wall,
-        "realtime_factor": sim / wall if wall > 0 else math.inf,
-        "warpwalk_version": __version__,
-        "warp_version": warp_version(),
-    }
 
 
 def _finite(value) -> bool:

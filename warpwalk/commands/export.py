@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .balls import NO_BALLS
-from .errors import UserError
-from .files import check_output_dir, output_group
-from .model import load_character
-from .replay import existing_source, load_params, read_sweep_dir, replay_walks
-from .usd_export import check_usd_path, export_usd
-from .walk import require_frame_rate
-from .walk_command import usd_metadata, walk_summary
+from ..balls import NO_BALLS
+from ..errors import UserError
+from ..files import check_output_dir, output_group
+from ..model import load_character
+from ..summary import usd_metadata, walk_summary
+from ..replay import existing_source, load_params, read_sweep_dir, replay_walks
+from ..usd_export import check_usd_path, export_usd
+from ..walk import require_frame_rate
 
 
 def _targets(source: Path, usd: Path, fmt: str | None, shapes: str):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .model import load_character
-from .plots import check_png_path, plot_sweep, plot_walk
-from .replay import existing_source, load_params, replay_walks
+from ..model import load_character
+from ..plots import check_png_path, plot_sweep, plot_walk
+from ..replay import existing_source, load_params, replay_walks
 
 PLOT_FPS = 30.0  # frames per second of a replayed walk's recording (filmstrip, joint angles)
 

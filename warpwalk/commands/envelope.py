@@ -6,15 +6,15 @@ import argparse
 import math
 import time
 
-from . import __version__, limits, ranges
-from .envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, START_LIQUID, SWITCH_RAMP, Cell, count_outcomes, matrices,
+from .. import __version__, limits, ranges
+from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, START_LIQUID, SWITCH_RAMP, Cell, count_outcomes, matrices,
                        run_envelope, target_json)  # fmt: skip
-from .errors import UserError
-from .liquid import LiquidPreset, load_liquid
-from .model import load_character
-from .plots import check_png_path
-from .replay import load_params, sim_progress, walk_controller
-from .walk import load_walk_kernels, require_window
+from ..errors import UserError
+from ..liquid import LiquidPreset, load_liquid
+from ..model import load_character
+from ..plots import check_png_path
+from ..replay import load_params, sim_progress, walk_controller
+from ..walk import load_walk_kernels, require_window
 
 # options without a default in argparse (None: unset): the grid spans the envelope target's ranges in the
 # seed's drag model, water, sea water (1025:1.08), brine (1200:1.9) and viscosity ratio 4 included: speeds
@@ -124,7 +124,7 @@ def run_envelope_command(args) -> tuple[dict, list[Cell]]:
         "cells": [c.to_json() for c in cells],
     }
     if args.plot:
-        from .envelope_plot import plot_envelope
+        from ..envelope_plot import plot_envelope
 
         plot_envelope(cells, args.plot, title=_start_text(duration, args.switch_at), window=args.window)
         report["plot"] = str(args.plot)
