@@ -15,6 +15,7 @@ import warp as wp
 from test_export import assert_one_line_error, run_main
 from warpwalk.combine import SWING_ANKLE, combine
 from warpwalk.controller import default_controller_path, load_controller, load_controller_config
+from warpwalk.commands.options import options_named
 from warpwalk.errors import UserError
 from warpwalk.kernels import controller_probe as P
 from warpwalk.objective import OPTIMIZED_CURVES, parameter_names
@@ -126,7 +127,7 @@ def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
     changed = [(a, b) for a, b in zip(base, out.read_text().split("\n")) if a != b]
     assert len(changed) == 1 and changed[0][1].startswith("manual = true"), changed
     other = write_sweep(tmp_path / "other", ctrl, [(0.5, h, F361) for h in LEVELS], {**replay, "controller": "x.toml"})
-    with pytest.raises(UserError, match=r"optimized on the controller x.toml; give it as --base"):
+    with pytest.raises(UserError, match=r"optimized on the controller x.toml; give it as --base"), options_named():
         combine([other], tmp_path / "c2.toml")
     mixed = write_sweep(tmp_path / "mixed", ctrl, [(0.3, h, F361) for h in LEVELS], {**replay, "duration": 3.0})
     with pytest.raises(UserError, match=r"replay settings differ"):

@@ -19,6 +19,7 @@ import pytest
 import sweep_toy
 from test_export import run_main
 from warpwalk import files
+from warpwalk.commands.options import options_named
 from warpwalk.provenance import warp_version
 from warpwalk.errors import UserError
 from warpwalk.sweep import (
@@ -161,7 +162,7 @@ def test_bad_sweep_config_names_file_and_key(tmp_path, old, new, needle):
 
 
 def test_bad_seed_workers_or_objective_are_user_errors(tmp_path, toy_config):
-    with pytest.raises(UserError, match="--seed"):
+    with pytest.raises(UserError, match="--seed"), options_named():
         run_sweep(toy_config, tmp_path / "a", seed=-1, progress=False)
     with pytest.raises(UserError, match="--workers"):
         run_sweep(toy_config, tmp_path / "b", workers=0, progress=False)
@@ -302,7 +303,7 @@ def test_resume_after_kill_9_gives_the_uninterrupted_result(toy_config, referenc
         time.sleep(0.01)
     assert proc.wait() == -signal.SIGKILL, "the sweep ended before it could be killed"
     assert 2 <= read_checkpoint(out)["generation"] < 10
-    with pytest.raises(UserError, match="--resume"):
+    with pytest.raises(UserError, match="--resume"), options_named():
         run_sweep(toy_config, out, workers=1, progress=False)
     summary = run_sweep(toy_config, out, resume=True, workers=1, progress=False)
     assert summary["generations"] == 10 and summary["evaluations"] == 2 * 10 * 8
@@ -338,7 +339,7 @@ def test_interrupted_checkpoint_write_keeps_the_previous_one(toy_config, referen
 
 def _refused(out: Path, config: Path, match: str, **kw):
     before = snapshot(out)
-    with pytest.raises(UserError, match=match) as e:
+    with pytest.raises(UserError, match=match) as e, options_named():
         run_sweep(config, out, workers=1, progress=False, **kw)
     assert "\n" not in str(e.value)
     assert snapshot(out) == before  # nothing touched

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from warpwalk import signing
+from warpwalk.commands.options import options_named
 from warpwalk.errors import UserError
 from warpwalk.sweep import CHECKPOINT, HISTORY, read_checkpoint, run_sweep
 
@@ -34,7 +35,7 @@ class Payload:
 
 def refused(out: Path, config: Path, match: str, **kw) -> None:
     before = snapshot(out)
-    with pytest.raises(UserError, match=match) as e:
+    with pytest.raises(UserError, match=match) as e, options_named():
         run_sweep(config, out, workers=1, progress=False, **kw)
     assert "\n" not in str(e.value) and snapshot(out) == before
 

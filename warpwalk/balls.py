@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .errors import UserError
+from .errors import InputError
 from .kernels.types import BallArrays
 from .runtime import DEVICE
 
@@ -40,11 +40,11 @@ class BallThrows:
 
     def __post_init__(self):
         if self.count < 0:
-            raise UserError(f"--balls: must be >= 0, got {self.count}")
+            raise InputError("{count}: must be >= 0, got {value}", value=self.count)
         for name in ("mass", "speed", "radius", "interval", "distance", "stiffness"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
-                raise UserError(f"--ball-{name.replace('_', '-')}: must be > 0, got {v}")
+                raise InputError(f"{{{name}}}: must be > 0, got {{value}}", value=v)
 
     def thrown_within(self, duration: float) -> int:
         """How many balls a walk of ``duration`` [s] launches (ball k at first + k * interval)."""

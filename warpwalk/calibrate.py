@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from .errors import UserError
+from .errors import InputError, UserError
 from .files import LOCK_FILE, atomic_write_text, dir_lock
 from .objective import NORMED
 from .replay import read_sweep_dir
@@ -88,11 +88,12 @@ def calibrate(sweep, out, *, generations=None, resume=False, workers=None, sched
     text = calibration_sweep(sweep, generations, str(config))
     if (out / HISTORY).exists():
         if not resume:
-            raise UserError(f"{out}: already holds a calibration; pass --resume to continue it or choose another --out")
+            raise InputError("{path}: already holds a calibration; pass {resume} to continue it or choose another {out}",
+                             path=out)  # fmt: skip
         # the first line names the sweep as it was given; the runs below it must be the same
         if not config.is_file() or config.read_text().split("\n", 1)[-1] != text.split("\n", 1)[-1]:
-            raise UserError(f"{out}: holds another calibration (other --sweep or --generations); resume with the "
-                            "original ones or choose another --out")  # fmt: skip
+            raise InputError("{path}: holds another calibration (other {sweep} or {generations}); resume with the "
+                             "original ones or choose another {out}", path=out)  # fmt: skip
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     with dir_lock(out):  # a second calibration into the same DIR stops here (run_sweep holds it too)

@@ -24,7 +24,7 @@ import numpy as np
 import tomli_w
 
 from .controller import Controller, build_controller, default_controller_path, load_controller, load_controller_config
-from .errors import UserError
+from .errors import InputError, UserError
 from .files import atomic_path
 from .model import load_character
 from .objective import OPTIMIZED_CURVES
@@ -117,8 +117,8 @@ def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
     model = load_character()
     variants, replay = combined_variants(dirs, build_controller(model, cfg), weights)
     if not _same_file(replay["controller"] or default_controller_path(), base):
-        raise UserError(f"the runs were optimized on the controller {replay['controller'] or default_controller_path()}; "
-                        f"give it as --base (not {base})")  # fmt: skip
+        raise InputError("the runs were optimized on the controller {used}; give it as {base} (not {given})",
+                         used=replay["controller"] or default_controller_path(), given=base)  # fmt: skip
     manual = cfg.swing.manual if replay["manual_swing"] is None else replay["manual_swing"]
     header = (f"\n# Combined controller (SPEC 6.11), written by warpwalk combine from {', '.join(map(str, dirs))}: "
               f"runs f({_weights(weights)}), the optimized curves' knots per (speed, level);\n"

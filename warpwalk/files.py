@@ -152,7 +152,7 @@ def dir_lock(directory: str | Path):
         except BlockingIOError:
             os.close(fd)
             raise UserError(f"{directory}: another warpwalk process is writing into it (it holds {path}); "
-                            "wait for it to finish or choose another --out") from None  # fmt: skip
+                            "wait for it to finish or choose another directory") from None  # fmt: skip
         held = _locks[key] = [fd, 0]
     held[1] += 1
     try:

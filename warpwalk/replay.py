@@ -24,7 +24,7 @@ from .controller import Controller, load_controller
 from .errors import UserError
 from .model import Model
 from .objective import cell_walks
-from .sweep import BEST_DIR
+from .sweep.persistence import BEST_DIR
 from .walk import WalkResult, require_window, run_walks
 
 # replay settings of a best file without them (walk defaults: default controller, its warm-up and swing mode)
@@ -237,7 +237,7 @@ def replay_walks(model: Model, files: list[ParamsFile], fps: float | None = None
     ``run_walks`` batch, recorded at ``fps`` if given; the files must share their replay settings."""
     for f in files:
         if not f.cell:
-            raise UserError(f"{f.path}: no cell (speed, level): not a sweep's best file; use warpwalk walk --params")
+            raise UserError(f"{f.path}: no cell (speed, level): not a sweep's best file")
     settings = shared_replay(files, "replay them separately")
     ctrl = load_controller(model, settings["controller"])
     require_window(settings["duration"], ctrl.config.warmup if settings["warmup"] is None else settings["warmup"],

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..jsonout import dumps
+from .options import options_named
 
 
 class _Parser(argparse.ArgumentParser):
@@ -338,7 +339,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        with options_named():
+            return args.func(args)
     except (UserError, OSError, RecursionError, MemoryError) as e:
         if "--debug" in argv:
             raise

@@ -25,7 +25,10 @@ def _targets(source: Path, usd: Path, fmt: str | None, shapes: str):
     if not source.is_dir():
         if fmt:
             raise UserError("--format: only with a sweep directory (a file's extension sets its format)")
-        return [load_params(source)], [check_usd_path(usd, shapes)]
+        params = load_params(source)
+        if not params.cell:
+            raise UserError(f"{source}: no cell (speed, level): not a sweep's best file; use warpwalk walk --params")
+        return [params], [check_usd_path(usd, shapes)]
     runs, best = read_sweep_dir(source)
     files = [best[r["name"]] for r in runs if r["name"] in best]
     if not files:

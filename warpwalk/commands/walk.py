@@ -18,10 +18,12 @@ from ..schedule import parse_schedule
 from ..summary import CONVERGED_WINDOW, usd_metadata, walk_summary
 from ..usd_export import check_usd_path, export_usd
 from ..walk import CommandSchedule, load_walk_kernels, require_frame_rate, require_window, run_walks
+from .options import options_named
 
 # options without a default in argparse (None: unset), filled in by with_defaults: [m/s], [m], [s]
 # (no --liquid: the seed's water, SEED_LIQUID)
 WALK_DEFAULTS = {"speed": "0.7", "level": "0", "duration": "20"}
+BALL_OPTIONS = {"count": "--balls", "mass": "--ball-mass", "speed": "--ball-speed"}  # of BallThrows' fields
 
 
 def _number(text: str, name: str, positive: bool = False) -> float:
@@ -59,11 +61,13 @@ def walk_inputs(args):
     ranges.check_knots("--density", liquid.density, ranges.DENSITY)
     ranges.check_knots("--viscosity", [(t, viscosity_in(v, drag_model, "seed")) for t, v in liquid.viscosity],
                        ranges.VISCOSITY)  # its range is a ratio to water's  # fmt: skip
-    balls = BallThrows(
-        count=args.balls,
-        mass=ranges.check("--ball-mass", _number(args.ball_mass, "ball-mass", positive=True), ranges.BALL_MASS),
-        speed=ranges.check("--ball-speed", _number(args.ball_speed, "ball-speed", positive=True), ranges.BALL_SPEED),
-    )
+    with options_named(BALL_OPTIONS):
+        balls = BallThrows(
+            count=args.balls,
+            mass=ranges.check("--ball-mass", _number(args.ball_mass, "ball-mass", positive=True), ranges.BALL_MASS),
+            speed=ranges.check("--ball-speed", _number(args.ball_speed, "ball-speed", positive=True),
+                               ranges.BALL_SPEED),  # fmt: skip
+        )
     return commands, liquid, balls
 
 
