@@ -2,31 +2,18 @@
 
 import numpy as np
 import pytest
-import warp as wp
 
 import warpwalk as ww
-from conftest import standing_pose, variant
-from warpwalk.balls import BallThrows, ball_arrays
+from support.balls import BALL, one_ball
+from support.bodies import variant
 from warpwalk.kernels import step as K
 from warpwalk.kernels.types import BallArrays
+from warpwalk.poses import standing_pose
 from warpwalk.launch import launch
 from warpwalk.liquid import NO_LIQUID, liquid_arrays
-from warpwalk.runtime import DEVICE
 from warpwalk.state import State, make_data, make_joint_control
 
 G = 9.81
-BALL = BallThrows(count=1)  # 5 kg, r 0.12 m, k 1e4 N/m, c 134 N s/m
-
-
-def one_ball(offset, velocity, ball=BALL) -> BallArrays:
-    """One ball launched at t = 0 from ``offset`` (from the pelvis, character frame) at ``velocity``."""
-    a = ball_arrays([ball], [0.0])
-    a.ball_launch_time = wp.array([[0.0]], dtype=wp.float64, device=DEVICE)
-    a.ball_launch_offset = wp.array([[offset]], dtype=wp.vec3d, device=DEVICE)
-    a.ball_launch_velocity = wp.array([[velocity]], dtype=wp.vec3d, device=DEVICE)
-    return a
-
-
 def run(model, q0, balls: BallArrays, seconds: float, every: int = 1):
     """Passive character (no torques) and the ball; samples (q, qd, ball pos, ball vel) every ``every`` steps."""
     state = State(model, q0)

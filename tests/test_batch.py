@@ -3,7 +3,8 @@
 import numpy as np
 
 import warpwalk as ww
-from conftest import hold_gains, standing_pose
+from support.bodies import hold_gains
+from warpwalk.poses import standing_pose
 
 
 def _batch(model, n, rng):

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from conftest import run_cli
+from support.cli import run_cli
 from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, run_bench
 from warpwalk.commands.bench import format_table
 from warpwalk.errors import UserError

@@ -9,13 +9,13 @@ the change's tolerance. Record: ``python tests/test_bit_identical.py``.
 
 from __future__ import annotations
 
-import hashlib
 import sys
 from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).parent / "data" / "reference_walks.npz"
+from support.sweeps import DATA
+
 SPEEDS, LEVELS = (0.3, 0.5, 0.7), (0.0, 0.5, 1.0)
 
 
@@ -47,14 +47,6 @@ def reference_walks() -> dict[str, np.ndarray]:
     return out
 
 
-def sweep_digest(files: dict[str, bytes]) -> np.ndarray:
-    """sha256 of a sweep's deterministic outputs (history and best files, in name order)."""
-    h = hashlib.sha256()
-    for name in sorted(files):
-        h.update(name.encode() + b"\0" + files[name] + b"\0")
-    return np.frombuffer(h.digest(), dtype=np.uint8)
-
-
 def test_walks_bit_identical_to_the_reference():
     ref = np.load(DATA)
     now = reference_walks()
@@ -68,13 +60,12 @@ if __name__ == "__main__":  # record the reference (walks; the sweep digest from
     import subprocess
     import tempfile
 
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_quick_sweep import QUICK, outputs
+    from support.sweeps import QUICK, results, sweep_digest
 
     arrays = reference_walks()
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "warpwalk", "optimize", "--sweep", str(QUICK), "--out", f"{tmp}/out"],
                        check=True, stdout=subprocess.DEVNULL)  # fmt: skip
-        arrays["quick/digest"] = sweep_digest(outputs(Path(tmp) / "out"))
+        arrays["quick/digest"] = sweep_digest(results(Path(tmp) / "out"))
     np.savez_compressed(DATA, **arrays)
     print(f"wrote {DATA} ({DATA.stat().st_size} bytes, {len(arrays)} arrays)")

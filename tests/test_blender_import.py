@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 from pxr import Usd
 
-from test_usd import make_recording, rotate
+from support.quaternions import rotate
+from support.recordings import make_recording
 from warpwalk.usd_export import export_usd
 
 if importlib.util.find_spec("bpy") is None:

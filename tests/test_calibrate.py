@@ -12,8 +12,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from conftest import tiny_sweep_toml
-from test_export import assert_one_line_error, run_main
+from support.cli import assert_one_line_error, run_main
+from support.sweeps import tiny_sweep_toml
 from warpwalk.commands import cli
 from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_sweep
 from warpwalk.objective import NORMED, NORMS

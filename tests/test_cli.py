@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import run_cli
+from support.cli import run_cli
 
 mujoco = pytest.importorskip("mujoco", reason="MJCF loading needs the 'test' extra")
 

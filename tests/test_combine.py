@@ -12,7 +12,7 @@ import pytest
 import tomli_w
 import warp as wp
 
-from test_export import assert_one_line_error, run_main
+from support.cli import assert_one_line_error, run_main
 from warpwalk.combine import SWING_ANKLE, combine
 from warpwalk.controller import default_controller_path, load_controller, load_controller_config
 from warpwalk.commands.options import options_named

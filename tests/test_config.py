@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import run_cli
+from support.cli import run_cli
 from warpwalk.character import default_character_path, load_character_config
 from warpwalk.errors import UserError
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import random_states, variant
+from support.bodies import random_states, variant
 from warpwalk.character import LimitConfig
 from warpwalk.dynamics import momentum, quat_rotate
 

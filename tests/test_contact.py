@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import ShapeConfig, hold_gains, single_body, standing_pose
+from support.bodies import hold_gains, single_body
+from warpwalk.character import ShapeConfig
+from warpwalk.poses import standing_pose
 from warpwalk.character import load_character_config
 from warpwalk.model import box_contact_points, build_model
 from warpwalk.poses import contact_points_world

@@ -5,7 +5,9 @@ import pytest
 import warp as wp
 
 import warpwalk as ww
-from conftest import WalkStepper, axis_angle_quat, qmul, quat_exp, rotvec, standing_pose
+from conftest import WalkStepper
+from support.quaternions import qmul, quat_exp, rotvec
+from warpwalk.poses import axis_angle_quat, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller

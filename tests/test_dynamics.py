@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import random_states
+from support.bodies import random_states
 
 mujoco = pytest.importorskip("mujoco", reason="the MuJoCo oracle needs the 'test' extra")
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from pxr import Usd
 
+from support.cli import assert_one_line_error, no_simulation, run_main
 from warpwalk.commands import cli
 from warpwalk.commands import export as export_command
 from warpwalk.commands import walk as walk_command
@@ -23,24 +24,6 @@ FPS = 30.0
 def best_files(sweep: Path) -> list:
     runs, best = read_sweep_dir(sweep)
     return [best[r["name"]] for r in runs]
-
-
-def run_main(capsys, *argv) -> tuple[int, str, str]:
-    """``warpwalk ARGV`` in this process: (exit code, stdout, stderr)."""
-    code = cli.main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_one_line_error(capsys, needle: str, *argv) -> None:
-    code, out, err = run_main(capsys, *argv)
-    lines = err.strip().splitlines()
-    assert code == 2 and out == "" and len(lines) == 1 and lines[0].startswith("warpwalk: error:"), err
-    assert needle in lines[0], lines[0]
-
-
-def no_simulation(*_, **__):
-    raise AssertionError("simulated before the inputs were checked")
 
 
 @pytest.fixture(scope="module")

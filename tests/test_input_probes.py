@@ -16,9 +16,8 @@ from warpwalk.commands import cli
 from warpwalk.commands import walk as walk_command
 from warpwalk.controller import default_controller_path
 
-from conftest import tiny_sweep_toml
-from test_export import assert_one_line_error, no_simulation
-from test_sweep import TOY, write
+from support.cli import assert_one_line_error, no_simulation
+from support.sweeps import TOY, tiny_sweep_toml, write
 
 DEEP = 5000  # nesting depth beyond Python's recursion limit
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from conftest import qmul, quat_exp, rotvec
+from support.quaternions import qmul, quat_exp, rotvec
 from warpwalk.kernels.joints import JOINT_BALL, JOINT_HINGE, joint_limit_forces
 from warpwalk.runtime import DEVICE
 

@@ -12,7 +12,7 @@ from warpwalk import bench, limits
 from warpwalk.errors import UserError
 from warpwalk.sweep import run_sweep
 
-from test_sweep import TOY, write
+from support.sweeps import TOY, write
 
 
 def test_candidate_estimate_bounds_the_measured_arrays(model):

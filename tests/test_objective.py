@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import WalkStepper, rotvec
+from conftest import WalkStepper
+from support.quaternions import rotvec
 from warpwalk import objective as O
 from warpwalk import walk as W
 from warpwalk.controller import load_controller

@@ -4,11 +4,8 @@ full disk is a one-line error, and an out-dir lock keeps a second process out.""
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import os
-import resource
-import signal
 import subprocess
 import sys
 import zipfile
@@ -17,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from support.files import file_size_limit
 from warpwalk import files, usd_export
 from warpwalk.errors import UserError
 from warpwalk.files import atomic_write_text, check_output_dir, dir_lock, output_group
@@ -64,19 +62,6 @@ def test_write_errors_name_the_target_not_the_temporary(tmp_path, monkeypatch):
         atomic_write_text(target, "{}")
     assert e.value.filename == str(target) and e.value.errno == errno.ENOSPC
     assert not target.exists() and leftovers(tmp_path) == []
-
-
-@contextlib.contextmanager
-def file_size_limit(nbytes: int):
-    """Writes beyond ``nbytes`` fail with EFBIG, as on a full disk (RLIMIT_FSIZE, SIGXFSZ ignored)."""
-    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
-    old = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, hard))
-    try:
-        yield
-    finally:
-        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
-        signal.signal(signal.SIGXFSZ, old)
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from test_export import assert_one_line_error, no_simulation, run_main
+from support.cli import assert_one_line_error, no_simulation, run_main
 from warpwalk.commands import plot as plot_command
 from warpwalk.commands import walk as walk_command
 from warpwalk.plots import DPI, WALK_SIZE

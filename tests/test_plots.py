@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from test_sweep import TOY
+from support.sweeps import TOY
 from warpwalk.balls import BallThrows
 from warpwalk.controller import load_controller, load_controller_config
 from warpwalk.errors import UserError

@@ -11,16 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import run_cli
+from support.cli import run_cli
+from support.sweeps import QUICK, results
 from warpwalk.sweep import CHECKPOINT, HISTORY, read_checkpoint
-
-QUICK = Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "quick.toml"
-
-
-def outputs(out: Path) -> dict[str, bytes]:
-    """History and best-parameter files (the deterministic outputs), as bytes."""
-    return {p.relative_to(out).as_posix(): p.read_bytes() for p in [out / HISTORY, *sorted((out / "best").glob("*.json"))]}
-
 
 def children(pid: int) -> list[int]:
     """Process ids whose parent is ``pid`` (Linux /proc)."""
@@ -72,7 +65,7 @@ def test_kill_9_mid_generation_and_resume_gives_the_same_result(quick, tmp_path)
     assert read_checkpoint(out)["generation"] < 6
     r = run_cli("optimize", "--sweep", str(QUICK), "--out", str(out), "--resume", timeout=1200)
     assert r.returncode == 0, r.stderr
-    assert outputs(out) == outputs(quick)
+    assert results(out) == results(quick)
     for line in r.stdout.splitlines()[1:]:  # each run's best; a penalty in it is named
         fitness = float(line.split("best fitness ")[1].split(";")[0])
         assert ("speed penalty: mean speed" in line) == (1e10 <= fitness < 1e15), line
@@ -92,6 +85,7 @@ def test_best_parameters_replay_without_falling(quick):
 def test_outputs_bit_identical_to_the_reference(quick):
     """quick.toml's history and best files hash to the digest recorded in tests/data/reference_walks.npz."""
     import numpy as np
-    from test_bit_identical import DATA, sweep_digest
 
-    assert np.array_equal(sweep_digest(outputs(quick)), np.load(DATA)["quick/digest"])
+    from support.sweeps import DATA, sweep_digest
+
+    assert np.array_equal(sweep_digest(results(quick)), np.load(DATA)["quick/digest"])

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import sweep_toy
-from test_export import run_main
+from support.cli import run_main
+from support.sweeps import TESTS, TOY, results, snapshot, write
 from warpwalk import files
 from warpwalk.commands.options import options_named
 from warpwalk.provenance import warp_version
@@ -34,63 +35,12 @@ from warpwalk.sweep import (
 )
 from warpwalk.workers import DaskBackend, InProcessBackend, ProcessPoolBackend, open_backend, row_slices
 
-TESTS = Path(__file__).parent
 SWEEPS = TESTS.parent / "configs" / "sweeps"
-TOY = """\
-name = "toy"
-seed = 3
-
-[[study]]
-name = "t"
-levels = [0.0, 0.5]
-speeds = [0.7]
-weights = [[3.0, 6.0, 1.0]]
-seeds = [1]
-
-[cma]
-popsize = 8
-max_generations = 10
-
-[problem]
-evaluate = "sweep_toy:evaluate"
-space = "sweep_toy:space"
-dims = 4
-nan_above = 1.0
-"""
 PROBLEM = {"dims": 4, "nan_above": 1.0}
-
-
-def write(tmp_path: Path, text: str = TOY, name: str = "toy.toml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def results(out: Path) -> dict[str, bytes]:
-    """The deterministic outputs of a sweep: history and best parameters, as bytes."""
-    paths = [out / HISTORY, *sorted((out / "best").glob("*.json"))]
-    return {p.relative_to(out).as_posix(): p.read_bytes() for p in paths}
 
 
 def history(out: Path) -> list[dict]:
     return [json.loads(line) for line in (out / HISTORY).read_text().splitlines()]
-
-
-def snapshot(d: Path) -> dict:
-    return {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in sorted(d.rglob("*")) if p.is_file()}
-
-
-@pytest.fixture(scope="module")
-def toy_config(tmp_path_factory) -> Path:
-    return write(tmp_path_factory.mktemp("cfg"))
-
-
-@pytest.fixture(scope="module")
-def reference(toy_config, tmp_path_factory) -> Path:
-    """The toy sweep run uninterrupted, in-process."""
-    out = tmp_path_factory.mktemp("ref") / "out"
-    run_sweep(toy_config, out, workers=1, progress=False)
-    return out
 
 
 @pytest.fixture(scope="module")

@@ -18,9 +18,9 @@ from warpwalk.commands.options import options_named
 from warpwalk.errors import UserError
 from warpwalk.sweep import CHECKPOINT, HISTORY, read_checkpoint, run_sweep
 
-from test_export import assert_one_line_error
-from test_output_files import file_size_limit
-from test_sweep import TESTS, TOY, reference, results, snapshot, toy_config, write  # noqa: F401 (fixtures)
+from support.cli import assert_one_line_error
+from support.files import file_size_limit
+from support.sweeps import TESTS, results, snapshot, write
 
 
 class Payload:

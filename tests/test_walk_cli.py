@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from conftest import run_cli
+from support.cli import run_cli
 from warpwalk.provenance import warp_version
 from warpwalk.commands.walk import format_summary
 from warpwalk.summary import CONVERGED_WINDOW

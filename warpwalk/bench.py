@@ -46,6 +46,7 @@ MUJOCO_FLUID = {"density": 1000.0, "viscosity": 0.001}  # kg/m^3, Pa s
 MUJOCO_VARIANTS = (("nofluid", 2), ("nofluid", 1), ("fluid", 2), ("fluid", 1))
 MIN_WORK = 12_800  # candidate-steps at least per measurement (N >= 64 then run exactly ``duration``)
 DEFAULT_CANDIDATES = (1, 16, 64, 256, 1024, 4096)
+ROLLOUT_BUFFER_BYTES = 32e6  # MuJoCo rollout state output per chunk of steps, at most
 RATIO_BASE = {"passive": "mujoco_nofluid_2t", "liquid": "mujoco_fluid_2t", "walk": "mujoco_fluid_2t"}
 
 
@@ -100,7 +101,7 @@ class _Mujoco:
 
         mj, x0 = self.models[fluid], self.state0[fluid]
         datas = [self.mujoco.MjData(mj) for _ in range(nthread)]
-        chunk = max(1, min(steps, int(32e6 // (8 * n * x0.size))))  # state output of at most 32 MB
+        chunk = max(1, min(steps, int(ROLLOUT_BUFFER_BYTES // (8 * n * x0.size))))  # float64 states
         out = np.empty((n, chunk, x0.size))
         x = np.tile(x0, (n, 1))
         done = 0

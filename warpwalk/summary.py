@@ -13,6 +13,9 @@ from .replay import ParamsFile
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
 CONVERGED_WINDOW = 5.0  # s
+MIN_CONVERGED_SPAN = 0.5  # of CONVERGED_WINDOW: at least this much of it walked for "converged"
+TIME_ROUNDING = 1e-9  # s: sample times within this of the window start count as in it
+SPEED_FLOOR = 1e-9  # m/s: the relative speed error of a desired speed of 0 is over this
 
 
 def usd_metadata(summary: dict, controller, params: ParamsFile | None) -> dict:
@@ -36,13 +39,13 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
     m = {k: v[c] for k, v in res.metrics.items() if np.ndim(v) == 1}
     s = res.series
     t = s["time"]
-    k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - 1e-9))
+    k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - TIME_ROUNDING))
     span = float(s["window_time"][-1, c] - s["window_time"][k0, c])  # 0: fallen (or failed) before the end window
     end_error = None
     if span > 0:
         end_speed = (s["distance"][-1, c] - s["distance"][k0, c]) / span
         end_desired = (s["desired_distance"][-1, c] - s["desired_distance"][k0, c]) / span
-        end_error = float(abs(end_speed - end_desired) / max(abs(end_desired), 1e-9))
+        end_error = float(abs(end_speed - end_desired) / max(abs(end_desired), SPEED_FLOOR))
     sim = float(m["sim_seconds"])
     return {
         "fell": bool(m["fell"]),
@@ -56,7 +59,7 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
         "end_speed_error": end_error,
         "end_window_s": span if span > 0 else None,
         "converged": bool(end_error is not None and end_error <= CONVERGED and not m["fell"]
-                          and span > 0.5 * CONVERGED_WINDOW),
+                          and span > MIN_CONVERGED_SPAN * CONVERGED_WINDOW),
         "steps": int(m["steps"]),
         "unstable_steps": int(m["unstable_steps"]),
         "max_stance_slip_m": float(m["max_stance_slip"]),
