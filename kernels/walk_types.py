@@ -36,12 +36,12 @@ ROLE_STANCE_ANKLE = wp.constant(11)
 ROLE_SWING_ANKLE = wp.constant(12)
 ROLE_STANCE_TOE = wp.constant(13)
 ROLE_SWING_TOE = wp.constant(14)
-NUM_ROLES = 15
+NUM_ROLES = wp.constant(15)
 
 FRAME_PARENT = wp.constant(0)
 FRAME_CHARACTER = wp.constant(1)
 
-CURVE_KNOTS = 10  # velocity-curve learning points over the phase (SPEC section 6.10)
+CURVE_KNOTS = wp.constant(10)  # velocity-curve learning points over the phase (SPEC section 6.10)
 
 # Columns of ControllerArrays.params: scalar parameters that may differ per candidate
 P_STEP_TIME = wp.constant(0)  # step duration T [s]
@@ -77,8 +77,8 @@ class ControllerArrays:
     comp_axis: wp.array(dtype=vec3)  # rotation axis of the component (role frame) (nc,)
     comp_reverse: wp.array(dtype=int)  # negate the angle on stance: 0 never, 1 left stance, 2 right stance (nc,)
     comp_fb_axis: wp.array(dtype=vec3)  # balance feedback projection axis, character frame (nc,)
-    comp_fb_cd: wp.array(dtype=f64)  # feedback gain on d [rad/m] (nc,)
-    comp_fb_cv: wp.array(dtype=f64)  # feedback gain on v [rad s/m] (nc,)
+    comp_fb_gain_d: wp.array(dtype=f64)  # balance feedback gain c_d on d [rad/m] (nc,)
+    comp_fb_gain_v: wp.array(dtype=f64)  # balance feedback gain c_v on v [rad s/m] (nc,)
     comp_knots: wp.array(dtype=int)  # number of knots of each component (nc,)
     knot_phase: wp.array3d(dtype=f64)  # knot phases (1|N, nc, K)
     knot_value: wp.array3d(dtype=f64)  # knot angles [rad] (1|N, nc, K)
@@ -145,7 +145,7 @@ class ControllerStateArrays:
     target_age: wp.array(dtype=int)  # control steps since the last stance swap (targets are continuous after 2) (N,)
     manual_weight: wp.array(dtype=f64)  # blend of the manual swing target (1) vs the IPM target (0) (N,)
     fallen: wp.array(dtype=int)  # 1 once fallen; the candidate is then frozen (N,)
-    fluid_force: wp.array(dtype=vec3)  # total liquid drag on the character, averaged over ~a step [N], world (N,)
+    mean_drag: wp.array(dtype=vec3)  # total liquid drag on the character, averaged over ~a step [N], world (N,)
 
 
 @wp.struct
@@ -161,6 +161,7 @@ class ControllerDataArrays:
     swing_target: wp.array(dtype=vec3)  # world target of the swing ankle [m] (N,)
     effort: wp.array(dtype=f64)  # sum of |actuator torque| after the torque limits, this step [N m] (N,)
     demand: wp.array(dtype=f64)  # largest |actuator torque| asked for / its limit, this step (N,)
+    target_accel: wp.array(dtype=f64)  # sum |theta_d''| this step [rad/s^2], 0 before the warm-up (f_acc) (N,)
 
 
 @wp.struct

@@ -16,7 +16,7 @@ from test_export import assert_one_line_error, run_main
 from warpwalk.combine import SWING_ANKLE, combine
 from warpwalk.controller import default_controller_path, load_controller, load_controller_config
 from warpwalk.errors import UserError
-from warpwalk.kernels import controller_probe as P
+from support import controller_probe as P
 from warpwalk.objective import OPTIMIZED_CURVES, parameter_names
 from warpwalk.runtime import DEVICE
 from warpwalk.walk import CommandSchedule, run_walks

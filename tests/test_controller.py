@@ -10,7 +10,7 @@ from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
 from warpwalk.dynamics import quat_rotate
-from warpwalk.kernels import controller_probe as P
+from support import controller_probe as P
 from warpwalk.kernels.controller import (
     apparent_gravity,
     combiner_weights,

@@ -117,7 +117,7 @@ def _controller_state(model: Model, ctrl: Controller, state: State, commands: li
         target_age=_zeros(n, wp.int32),
         manual_weight=_zeros(n, wp.float64),
         fallen=_zeros(n, wp.int32),
-        fluid_force=_zeros(n, wp.vec3d),
+        mean_drag=_zeros(n, wp.vec3d),
     )
 
 
@@ -133,6 +133,7 @@ def _controller_data(model: Model, n: int):
         swing_target=_zeros(n, wp.vec3d),
         effort=_zeros(n, wp.float64),
         demand=_zeros(n, wp.float64),
+        target_accel=_zeros(n, wp.float64),
     )
 
 

@@ -2,24 +2,22 @@
 
 import warp as wp
 
-from .controller import catmull_rom
-from .spatial import f64, quat, spvec, vec3
-from .step import begin_step
-from .types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
-from .walk import (
-    Walker,
-    add_gravity_compensation,
-    add_virtual_force,
-    apply_stance_hip_rule,
-    compute_targets,
-    curve,
-    end_of_step_learning,
-    joint_torques_to_tau,
-    leg_ik,
-    make_walker,
-    set_stance,
+from warpwalk.kernels.controller import catmull_rom
+from warpwalk.kernels.learning import end_of_step_learning
+from warpwalk.kernels.spatial import f64, quat, vec3
+from warpwalk.kernels.step import begin_step
+from warpwalk.kernels.swing import leg_ik
+from warpwalk.kernels.torques import add_gravity_compensation, add_virtual_force, apply_stance_hip_rule, joint_torques_to_tau
+from warpwalk.kernels.trajectories import compute_targets, curve
+from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
+from warpwalk.kernels.walk_types import (
+    CommandArrays,
+    ControllerArrays,
+    ControllerDataArrays,
+    ControllerStateArrays,
+    MetricArrays,
 )
-from .walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
+from warpwalk.kernels.walker import Walker, make_walker, set_stance
 
 wp.set_module_options({"enable_backward": False})
 
@@ -49,7 +47,7 @@ def probe_controller_curve(
     w.row = 0
     w.command = wp.vec4d(speed[i], f64(0.0), f64(0.0), f64(0.0))
     w.level = level[i]
-    out[i] = curve(ctrl, w, c, phase[i])
+    out[i] = curve(w, ctrl, c, phase[i])
 
 
 @wp.kernel
@@ -79,7 +77,7 @@ def probe_stage(
     ctrl: ControllerArrays,
     cmd: CommandArrays,
     cs: ControllerStateArrays,
-    cd: ControllerDataArrays,
+    cdata: ControllerDataArrays,
     state: StateArrays,
     data: DataArrays,
     stage: int,
@@ -92,23 +90,23 @@ def probe_stage(
 
     STAGE_GRAVITY: gravity compensation alone; STAGE_VIRTUAL_FORCE: ``force`` mapped by the
     virtual-force Jacobian (its stance-hip part in hip_out); STAGE_STANCE_HIP: the stance-hip
-    rule on the joint torques already in cd.joint_torque, toward the trajectories' pelvis target
+    rule on the joint torques already in cdata.joint_torque, toward the trajectories' pelvis target
     (hip_out: the pelvis PD torque).
     """
     cid = wp.tid() + cid_offset
-    fluid = begin_step(cid, model, liquid, balls, state, data)
-    w = set_stance(ctrl, cs, data, make_walker(cid, model, ctrl, cmd, cs, state, data, fluid[0]), stance)
+    liquid_now = begin_step(cid, model, liquid, balls, state, data)
+    w = set_stance(make_walker(cid, model, ctrl, cmd, cs, state, data, liquid_now[0]), ctrl, cs, data, stance)
     if stage != STAGE_STANCE_HIP:
         for i in range(model.body_parent.shape[0]):
-            cd.joint_torque[cid, i] = vec3(f64(0.0), f64(0.0), f64(0.0))
+            cdata.joint_torque[cid, i] = vec3(f64(0.0), f64(0.0), f64(0.0))
     if stage == STAGE_GRAVITY:
-        add_gravity_compensation(model, ctrl, cd, data, w)
+        add_gravity_compensation(w, model, ctrl, cdata, data)
     if stage == STAGE_VIRTUAL_FORCE:
-        hip_out[cid] = add_virtual_force(model, ctrl, cd, data, w, force)
+        hip_out[cid] = add_virtual_force(w, model, ctrl, cdata, data, force)
     if stage == STAGE_STANCE_HIP:
-        compute_targets(model, ctrl, cs, cd, w)
-        hip_out[cid] = apply_stance_hip_rule(model, ctrl, cd, data, w, vec3(f64(0.0), f64(0.0), f64(0.0)))
-    joint_torques_to_tau(model, cd, data, cid)
+        compute_targets(w, model, ctrl, cdata)
+        hip_out[cid] = apply_stance_hip_rule(w, model, ctrl, cdata, data, vec3(f64(0.0), f64(0.0), f64(0.0)))
+    joint_torques_to_tau(cid, model, cdata, data)
 
 
 @wp.kernel
@@ -126,4 +124,4 @@ def probe_learning(
     w.cid = cid
     w.stance = cs.stance[cid]
     w.command = cmd.knot_value[cid % cmd.knot_value.shape[0], 0]
-    end_of_step_learning(ctrl, cs, metrics, w, time)
+    end_of_step_learning(w, ctrl, cs, metrics, time)

@@ -1,0 +1,165 @@
+"""Walker state and sensing: what every controller stage of one control step reads (SPEC 6).
+
+``Walker`` holds the quantities of the current control step of one candidate (COM, character
+frame, commands, stance, liquid); the other funcs here are the sensors it is built from
+(joint anchors, ground forces, foot slide, centre of mass). World frame y up [m, m/s].
+"""
+
+import warp as wp
+
+from .controller import apparent_gravity, heading_of, uniform_curve
+from .schedule import schedule_at
+from .spatial import ONE, ZERO, f64, quat, vec3
+from .types import DataArrays, ModelArrays, StateArrays
+from .walk_types import (
+    CURVE_KNOTS,
+    P_STEP_TIME,
+    ROLE_STANCE_ANKLE,
+    CommandArrays,
+    ControllerArrays,
+    ControllerStateArrays,
+)
+
+wp.set_module_options({"enable_backward": False})
+
+@wp.struct
+class Walker:
+    """Quantities of the current control step shared by the stages (one candidate)."""
+
+    cid: int
+    row: int  # parameter row (cid % rows)
+    stance: int
+    phase: f64
+    origin: vec3  # reference point o of the spatial quantities
+    com: vec3  # [m]
+    com_vel: vec3  # [m/s], world
+    d: vec3  # COM minus stance foot, character frame [m]
+    v: vec3  # COM velocity, character frame [m/s]
+    char_rot: quat  # character frame (pelvis heading)
+    command: wp.vec4d  # (V_sagittal, V_coronal, step width, heading)
+    target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
+    level: f64  # liquid level now [m]
+    g_eff: f64  # apparent gravity (weight minus buoyancy, per unit mass) [m/s^2]
+    drag_accel: vec3  # averaged liquid drag per unit mass, world, horizontal [m/s^2]
+    side: f64  # +1 if the swing leg is the left one
+    com_offset: f64  # desired coronal COM offset from the stance foot [m]
+
+
+@wp.func
+def param(cid: int, ctrl: ControllerArrays, k: int) -> f64:
+    """Per-candidate controller scalar k (columns P_* of ControllerArrays.params)."""
+    return ctrl.params[cid % ctrl.params.shape[0], k]
+
+
+@wp.func
+def joint_anchor(cid: int, model: ModelArrays, data: DataArrays, body: int) -> vec3:
+    """World position of the joint between ``body`` and its parent [m]."""
+    p = model.body_parent[body]
+    return data.body_pos[cid, p] + wp.quat_rotate(data.body_rot[cid, p], model.body_anchor_parent[body])
+
+
+@wp.func
+def body_ground_force(cid: int, model: ModelArrays, data: DataArrays, body: int) -> f64:
+    """Vertical ground force on one body [N] (sum over its contact points)."""
+    f = ZERO
+    start = model.body_contact_start[body]
+    for j in range(start, start + model.body_contact_count[body]):
+        f = f + data.contact_normal_force[cid, j]
+    return f
+
+
+@wp.func
+def foot_ground_force(cid: int, model: ModelArrays, data: DataArrays, foot: int, toes: int) -> f64:
+    """Vertical ground force on a foot and its toes [N]."""
+    return body_ground_force(cid, model, data, foot) + body_ground_force(cid, model, data, toes)
+
+
+@wp.func
+def body_slide(cid: int, model: ModelArrays, state: StateArrays, body: int) -> f64:
+    """Largest accumulated slide of one body's contact points since the last reset [m]."""
+    slide = ZERO
+    start = model.body_contact_start[body]
+    for j in range(start, start + model.body_contact_count[body]):
+        slide = wp.max(slide, state.contact_slide[cid, j])
+    return slide
+
+
+@wp.func
+def center_of_mass(cid: int, model: ModelArrays, data: DataArrays, origin: vec3):
+    """COM position [m] and velocity [m/s] of the whole character, world."""
+    m = ZERO
+    p = vec3(ZERO, ZERO, ZERO)
+    v = vec3(ZERO, ZERO, ZERO)
+    for i in range(model.body_parent.shape[0]):
+        mi = model.body_mass[i]
+        pos = data.body_pos[cid, i]
+        tw = data.body_twist[cid, i]
+        m = m + mi
+        p = p + mi * pos
+        v = v + mi * (wp.spatial_bottom(tw) + wp.cross(wp.spatial_top(tw), pos - origin))
+    return p / m, v / m
+
+
+@wp.func
+def model_mass(model: ModelArrays) -> f64:
+    """Total mass of the character [kg]."""
+    m = ZERO
+    for i in range(model.body_parent.shape[0]):
+        m = m + model.body_mass[i]
+    return m
+
+
+@wp.func
+def make_walker(
+    cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
+    state: StateArrays, data: DataArrays, level: f64,
+) -> Walker:  # fmt: skip
+    """The shared quantities of this control step of ``cid`` at liquid ``level`` [m].
+
+    Reads: data (poses, twists, liquid forces), cmd at state.time, cs.stance, cs.phase, the curves.
+    Writes: cs.mean_drag (the liquid drag on the character, averaged over about a step).
+    """
+    w = Walker()
+    w.cid = cid
+    w.level = level
+    w.row = cid % ctrl.knot_phase.shape[0]
+    w.origin = data.body_pos[cid, 0]
+    com, com_vel = center_of_mass(cid, model, data, w.origin)
+    w.com = com
+    w.com_vel = com_vel
+    w.char_rot = heading_of(data.body_rot[cid, 0])
+    w.command = schedule_at(state.time[cid], cmd.knot_time, cmd.knot_value, cid % cmd.knot_time.shape[0])
+    w.v = wp.quat_rotate_inv(w.char_rot, com_vel)
+    # liquid forces on the whole character: buoyancy now, drag averaged over about a step
+    drag = vec3(ZERO, ZERO, ZERO)
+    lift = ZERO
+    for i in range(model.body_parent.shape[0]):
+        drag = drag + wp.spatial_bottom(data.body_drag[cid, i])
+        lift = lift + wp.spatial_bottom(data.body_buoyancy[cid, i])[1]
+    mass = model_mass(model)
+    rate = wp.min(model.timestep / param(cid, ctrl, P_STEP_TIME), ONE)
+    f = cs.mean_drag[cid]
+    f = f + (vec3(drag[0], ZERO, drag[2]) - f) * rate
+    cs.mean_drag[cid] = f
+    w.drag_accel = f / mass
+    w.g_eff = apparent_gravity(wp.length(model.gravity), lift, mass)
+    return set_stance(w, ctrl, cs, data, cs.stance[cid])
+
+
+@wp.func
+def set_stance(w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, data: DataArrays, stance: int) -> Walker:
+    """``w`` for ``stance``: the swing side, d (COM minus stance foot, character frame), phase and the
+    speed targets (learned velocity curves when learning is on). Reads cs.phase and the curves."""
+    w.stance = stance
+    w.phase = cs.phase[w.cid]
+    w.side = ONE
+    if stance == 0:
+        w.side = -ONE  # left stance: the swing leg is the right one (-x)
+    w.d = wp.quat_rotate_inv(w.char_rot, w.com - data.body_pos[w.cid, ctrl.role_body[ROLE_STANCE_ANKLE, stance]])
+    w.target_speed = wp.vec2d(w.command[0], w.command[1])
+    if ctrl.learn != 0:
+        w.target_speed = wp.vec2d(
+            w.command[0] * uniform_curve(w.phase, cs.curve_sagittal, w.cid, 0, CURVE_KNOTS),
+            uniform_curve(w.phase, cs.curve_coronal, w.cid, CURVE_KNOTS * stance, CURVE_KNOTS),
+        )
+    return w
