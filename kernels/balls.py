@@ -17,15 +17,13 @@ Balls integrate with the same semi-implicit Euler as the character.
 
 import warp as wp
 
-from .liquid import DRAG_REYNOLDS, CORRELATION_SPHERE, drag_coefficient, reynolds_scale, sphere_cap_volume
+from .buoyancy import sphere_cap_volume
+from .codes import CORRELATION_SPHERE, DRAG_REYNOLDS, SHAPE_CAPSULE, SHAPE_SPHERE
+from .drag import drag_coefficient, reynolds_scale
 from .spatial import HALF, ONE, PI, ZERO, f64, force_at_point, point_velocity, quat, quat_integrate, vec3
 from .types import BallArrays, DataArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
-
-SHAPE_SPHERE = wp.constant(0)
-SHAPE_CAPSULE = wp.constant(1)
-
 
 @wp.func
 def closest_on_shape(model: ModelArrays, s: int, p_local: vec3) -> vec3:

@@ -16,14 +16,11 @@ world at the rest pose, so the rest relative orientation is the identity.
 
 import warp as wp
 
+from .codes import JOINT_BALL, JOINT_FREE, JOINT_HINGE, JOINT_UNIVERSAL
 from .spatial import HALF, ONE, PI, ZERO, f64, mat33, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
 
-JOINT_FREE = wp.constant(0)
-JOINT_BALL = wp.constant(1)
-JOINT_HINGE = wp.constant(2)
-JOINT_UNIVERSAL = wp.constant(3)
 
 
 @wp.func

@@ -6,12 +6,12 @@ A joint torque T_j is the world torque on joint j's child body (its parent gets 
 
 import warp as wp
 
+from .codes import FRAME_CHARACTER
 from .controller import pd_torque, scale_torque
 from .joints import joint_dof_count
 from .spatial import ONE, ZERO, f64, force_at_point, vec3
 from .types import DataArrays, ModelArrays
 from .walk_types import (
-    FRAME_CHARACTER,
     P_DRAG_COMPENSATION,
     P_HIP_DAMPING,
     P_HIP_MAX_TWIST,

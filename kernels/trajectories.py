@@ -3,6 +3,7 @@ the state combiner over desired speeds and liquid levels, the stance-ankle balan
 
 import warp as wp
 
+from .codes import REVERSE_LEFT, REVERSE_RIGHT
 from .controller import catmull_rom, combiner_weights
 from .spatial import ONE, ZERO, f64, quat, vec3
 from .types import ModelArrays
@@ -83,7 +84,7 @@ def compute_targets(w: Walker, model: ModelArrays, ctrl: ControllerArrays, cdata
         if r >= 0:
             angle = curve(w, ctrl, c, w.phase)
             rev = ctrl.comp_reverse[c]
-            if (rev == 1 and w.stance == 0) or (rev == 2 and w.stance == 1):
+            if (rev == REVERSE_LEFT and w.stance == 0) or (rev == REVERSE_RIGHT and w.stance == 1):
                 angle = -angle
             angle = balance_feedback(angle, ctrl.comp_fb_axis[c], ctrl.comp_fb_gain_d[c], ctrl.comp_fb_gain_v[c], w.d, w.v)
             cdata.role_target[cid, r] = wp.quat_from_axis_angle(ctrl.comp_axis[c], angle) * cdata.role_target[cid, r]

@@ -21,7 +21,8 @@ Gravity enters as a fictitious base acceleration a_0 = -g.
 
 import warp as wp
 
-from .joints import JOINT_BALL, JOINT_FREE, JOINT_UNIVERSAL, joint_dof_axis, joint_dof_count, joint_rotation
+from .codes import JOINT_BALL, JOINT_FREE, JOINT_UNIVERSAL
+from .joints import joint_dof_axis, joint_dof_count, joint_rotation
 from .spatial import (
     ONE,
     ZERO,

@@ -38,9 +38,6 @@ ROLE_STANCE_TOE = wp.constant(13)
 ROLE_SWING_TOE = wp.constant(14)
 NUM_ROLES = wp.constant(15)
 
-FRAME_PARENT = wp.constant(0)
-FRAME_CHARACTER = wp.constant(1)
-
 CURVE_KNOTS = wp.constant(10)  # velocity-curve learning points over the phase (SPEC section 6.10)
 
 # Columns of ControllerArrays.params: scalar parameters that may differ per candidate

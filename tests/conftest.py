@@ -13,7 +13,7 @@ import tomli_w
 
 import warpwalk as ww
 from warpwalk.character import BodyConfig, CharacterConfig, ShapeConfig, load_character_config
-from warpwalk.model import build_model
+from warpwalk.model import JOINT_NV, build_model
 from warpwalk.poses import axis_angle_quat, standing_pose
 
 
@@ -95,7 +95,7 @@ def hold_gains(model):
     ds = model.body_qd_start.numpy()
     for b, (p, d) in HOLD_GAINS.items():
         i = model.body_index(b)
-        n = {"ball": 3, "hinge": 1, "universal": 2}[model.joint_types[i]]
+        n = JOINT_NV[model.joint_types[i]]
         kp[ds[i] : ds[i] + n], kd[ds[i] : ds[i] + n] = p, d
         if model.joint_types[i] == "universal":
             kd[ds[i] + 1] = 2.0  # foot roll axis: tiny inertia

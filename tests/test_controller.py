@@ -23,6 +23,7 @@ from warpwalk.kernels.controller import (
 from warpwalk.kernels.walk_types import CommandArrays
 from warpwalk.launch import launch
 from warpwalk.liquid import LiquidSchedule, liquid_arrays
+from warpwalk.model import JOINT_NV
 from warpwalk.runtime import DEVICE
 from warpwalk.schedule import schedule_arrays
 from warpwalk.state import State, make_data
@@ -86,7 +87,7 @@ def stance_leg_dofs(model, stance):
     out = []
     for b in ("UpperLeg", "LowerLeg", "Foot", "Toes"):
         i = model.body_index(side + b)
-        n = {"ball": 3, "hinge": 1, "universal": 2}[model.joint_types[i]]
+        n = JOINT_NV[model.joint_types[i]]
         out += list(range(ds[i], ds[i] + n))
     return out
 

@@ -11,7 +11,7 @@ import warpwalk as ww
 from conftest import ShapeConfig, single_body, standing_pose
 from warpwalk.character import LiquidModelConfig, load_character_config
 from warpwalk.errors import UserError
-from warpwalk.kernels.liquid import capsule_buoyancy_moments, sphere_cap_centroid_drop, sphere_cap_volume
+from warpwalk.kernels.buoyancy import capsule_buoyancy_moments, sphere_cap_centroid_drop, sphere_cap_volume
 from warpwalk.liquid import LiquidSchedule, load_liquid
 from warpwalk.schedule import check_knots, parse_schedule
 from warpwalk.model import build_model

@@ -16,7 +16,7 @@ from test_balls import one_ball
 from test_liquid import _sphere_model
 from warpwalk.balls import BallThrows
 from warpwalk.kernels import step as K
-from warpwalk.kernels.liquid import cylinder_drag_coefficient, drag_coefficient, sphere_drag_coefficient
+from warpwalk.kernels.drag import cylinder_drag_coefficient, drag_coefficient, sphere_drag_coefficient
 from warpwalk.launch import launch
 from warpwalk.liquid import LiquidSchedule, liquid_arrays
 from warpwalk.model import CORRELATIONS, build_model

@@ -21,6 +21,7 @@ import warp as wp
 
 from . import tomlconfig
 from .errors import UserError
+from .kernels.codes import Frame, Reverse, by_name
 from .kernels.walk_types import NUM_PARAMS, NUM_ROLES, ControllerArrays
 from .model import Model, arr
 from .runtime import DEVICE
@@ -30,8 +31,8 @@ KnotList = tuple[tuple[float, float], ...]
 
 SIDES = ("Shoulder", "Elbow", "Hip", "Knee", "Ankle", "ToeJoint")
 ROLE_NAMES = ["root", "pelvis_torso", "torso_head"] + [f"{s}_{x}" for x in SIDES for s in ("STANCE", "SWING")]
-FRAMES = {"parent": 0, "character": 1}
-REVERSE = {None: 0, "left": 1, "right": 2}
+FRAMES = by_name(Frame)
+REVERSE = {None: Reverse.NEVER, "left": Reverse.LEFT, "right": Reverse.RIGHT}
 MAX_KNOTS = 10  # knots per curve (the state combiner resamples to 10, SPEC 6.11)
 
 # per-candidate scalars, in the column order of kernels/walk_types.py P_*: (name, config getter)

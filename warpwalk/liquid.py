@@ -21,12 +21,13 @@ import warp as wp
 
 from . import tomlconfig
 from .errors import UserError
+from .kernels.codes import DragModel, by_name
 from .kernels.types import LiquidArrays
 from .runtime import DEVICE
 from .schedule import Knots, Schedule, schedule_arrays
 
 DEFAULT_DRAG_COEFFICIENT = 1.0  # cylinder in cross-flow at the Reynolds numbers of walking limbs (~1e4-1e5)
-DRAG_MODELS = {"seed": 0, "reynolds": 1}  # kernel codes (kernels/liquid.py DRAG_SEED, DRAG_REYNOLDS)
+DRAG_MODELS = by_name(DragModel)  # kernel codes (kernels/codes.py)
 WATER_VISCOSITY = 1.0e-3  # Pa s: the seed's reference, viscosity ratio 1
 
 

@@ -16,13 +16,14 @@ import numpy as np
 import warp as wp
 
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
+from .kernels.codes import Correlation, JointType, ShapeType, by_name
 from .kernels.types import ModelArrays, SurfaceElement
 from .runtime import DEVICE
 from .surface import box_voxel_grid, shape_elements, shape_volume
 
-JOINT_TYPES = {"free": 0, "ball": 1, "hinge": 2, "universal": 3}
-JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}
-JOINT_NV = {"free": 6, "ball": 3, "hinge": 1, "universal": 2}
+JOINT_TYPES = by_name(JointType)
+JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}  # qpos coordinates per joint type
+JOINT_NV = {"free": 6, "ball": 3, "hinge": 1, "universal": 2}  # qvel DOFs per joint type
 
 
 @dataclass
@@ -266,8 +267,8 @@ def build_model(cfg: CharacterConfig) -> Model:
     )
 
 
-SHAPE_TYPES = {"sphere": 0, "capsule": 1, "box": 2}
-CORRELATIONS = {"sphere": 0, "cylinder": 1}  # C_d(Re) correlation codes (kernels/liquid.py)
+SHAPE_TYPES = by_name(ShapeType)
+CORRELATIONS = by_name(Correlation)  # C_d(Re) correlation codes (kernels/drag.py)
 
 
 def _bound_radius(s: ShapeConfig) -> float:
@@ -309,7 +310,7 @@ def _element_groups(body: np.ndarray, shape: np.ndarray, pos: np.ndarray, half: 
 
 
 def _reynolds_length(s: ShapeConfig) -> tuple[float, int]:
-    """Characteristic length for the Reynolds number [m] and C_d(Re) correlation (kernels/liquid.py) of a
+    """Characteristic length for the Reynolds number [m] and C_d(Re) correlation (kernels/drag.py) of a
     shape: a sphere's diameter (sphere correlation), a capsule's diameter, a box's smallest edge (cylinder)."""
     if s.type == "box":
         return float(np.min(np.subtract(s.corner_max, s.corner_min))), CORRELATIONS["cylinder"]

@@ -1,0 +1,167 @@
+"""Liquid drag per surface element (SPEC 5, 5b) and the C_d(Re) correlations.
+
+Per surface element below the level: v = v_o + omega x r at the element centroid,
+A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v| = -1/2 rho C_d mu A max(0, n . v) v,
+applied at the centroid. An element that the surface crosses contributes the immersed
+fraction of its vertical extent (linear in the level), so the force changes continuously
+with the level. Each body sums its elements in its own frame, where they are constants
+(body_drag_sum), skipping element groups above the level.
+
+Reynolds-number drag (DRAG_REYNOLDS): C_d(Re) of the shape's correlation (F. M. White, Viscous
+Fluid Flow: sphere_drag_coefficient, cylinder_drag_coefficient; 0 < Re <= 2e5) with
+Re = rho |v| D / eta from the local speed |v| and the shape's characteristic length D.
+"""
+
+import warp as wp
+
+from .codes import CORRELATION_SPHERE, DRAG_REYNOLDS
+from .spatial import HALF, ONE, PI, ZERO, f64, point_velocity, spatial_vector, spvec, vec3
+from .types import DataArrays, ModelArrays
+
+wp.set_module_options({"enable_backward": False})
+
+REYNOLDS_MIN = wp.constant(f64(1.0e-9))  # floor of Re (a still liquid element, or density 0)
+REYNOLDS_MAX = wp.constant(f64(2.0e5))  # top of White's correlations, below the drag crisis
+EULER_GAMMA = wp.constant(f64(0.5772156649015329))
+INVISCID_REYNOLDS_SCALE = wp.constant(f64(1.0e300))  # rho / eta of an inviscid liquid [s/m^2]
+
+
+@wp.func
+def sphere_drag_coefficient(re: f64) -> f64:
+    """White's sphere correlation (Viscous Fluid Flow, ch. 3): C_d = 24/Re + 6/(1 + sqrt(Re)) + 0.4,
+    0 <= Re <= 2e5; its 24/Re is the Stokes limit."""
+    return f64(24.0) / re + f64(6.0) / (ONE + wp.sqrt(re)) + f64(0.4)
+
+
+@wp.func
+def cylinder_drag_coefficient(re: f64) -> f64:
+    """Circular cylinder across the flow: White's C_d = 1 + 10 / Re^(2/3) for 1 <= Re <= 2e5 (Viscous
+    Fluid Flow, ch. 3), Lamb's Oseen solution C_d = 8 pi / (Re (0.5 - gamma_E - ln(Re / 8))) below Re = 1."""
+    if re < ONE:
+        return f64(8.0) * PI / (re * (HALF - EULER_GAMMA - wp.log(re / f64(8.0))))
+    c = wp.cbrt(re)
+    return ONE + f64(10.0) / (c * c)
+
+
+@wp.func
+def drag_coefficient(correlation: int, re: f64) -> f64:
+    """C_d(Re) of a shape's correlation (CORRELATION_SPHERE or CORRELATION_CYLINDER), Re clamped to
+    [REYNOLDS_MIN, REYNOLDS_MAX]."""
+    r = wp.clamp(re, REYNOLDS_MIN, REYNOLDS_MAX)
+    if correlation == CORRELATION_SPHERE:
+        return sphere_drag_coefficient(r)
+    return cylinder_drag_coefficient(r)
+
+
+@wp.func
+def reynolds_scale(density: f64, viscosity: f64) -> f64:
+    """rho / eta [s/m^2], so that Re = rho |v| D / eta = scale |v| D; an inviscid liquid (eta <= 0) gets
+    a scale that puts every Re at the top of the correlations."""
+    if viscosity > ZERO:
+        return density / viscosity
+    return INVISCID_REYNOLDS_SCALE
+
+
+@wp.func
+def immersed_fraction(height: f64, half_extent: f64, level: f64) -> f64:
+    """Immersed fraction of a patch centred at ``height`` spanning +-half_extent vertically [m]."""
+    if half_extent <= f64(1.0e-12):
+        if height < level:
+            return ONE
+        return ZERO
+    return wp.clamp((level - height) / (f64(2.0) * half_extent) + HALF, ZERO, ONE)
+
+
+@wp.func
+def element_immersion(height: f64, half_size: f64, normal_y: f64, level: f64) -> f64:
+    """Immersed fraction of an element at ``height`` [m] with half-size [m] and world normal y-component
+    ``normal_y``: its vertical half-extent is half_size sqrt(1 - normal_y^2) (see immersed_fraction)."""
+    if height - half_size >= level:
+        return ZERO
+    if height + half_size <= level:
+        return ONE
+    return immersed_fraction(height, half_size * wp.sqrt(wp.max(ZERO, ONE - normal_y * normal_y)), level)
+
+
+@wp.func
+def body_drag_sum(
+    cid: int, model: ModelArrays, data: DataArrays, i: int, origin: vec3, level: f64, drag_model: int, re_scale: f64
+) -> spvec:
+    """Sum over body ``i``'s immersed elements of A frac max(0, n.v) v applied at each element, as a
+    spatial force about o [m^5/s^2, m^4/s^2]; times -1/2 rho C_d mu it is the body's drag [N m, N].
+    With DRAG_REYNOLDS each element's term also carries C_d(Re), Re = re_scale |v| D (see
+    reynolds_scale) with the speed |v| of its group's centre (the groups: at most 8 neighbouring
+    elements of one shape, a few cm across; one C_d per group instead of per element costs
+    8x fewer square and cube roots): times -1/2 rho C_d it is the drag.
+
+    In the body frame, with v = v_c + omega x r and a = A frac max(0, n.v) per element (n.v = n.v_c + omega.(r x n)),
+    the sums are F = S0 v_c + omega x S1 and T = S1 x v_c + (tr(S2) 1 - S2) omega with S0 = sum a, S1 = sum a r,
+    S2 = sum a r r^T: per element only a few multiply-adds. Element groups wholly above the level are
+    skipped, wholly below it need no immersed fraction.
+    """
+    pos = data.body_pos[cid, i]
+    rot = data.body_rot[cid, i]
+    twist = data.body_twist[cid, i]
+    omega = wp.quat_rotate_inv(rot, wp.spatial_top(twist))
+    vc = wp.quat_rotate_inv(rot, point_velocity(twist, pos - origin))
+    up = wp.quat_rotate_inv(rot, vec3(ZERO, ONE, ZERO))
+    depth = level - pos[1]  # of the surface above the CoM
+    vw = spatial_vector(vc, omega)  # n.v = (n, r x n) . (v_c, omega)
+    s0 = ZERO
+    s1x = ZERO
+    s1y = ZERO
+    s1z = ZERO
+    sxx = ZERO
+    syy = ZERO
+    szz = ZERO
+    sxy = ZERO
+    sxz = ZERO
+    syz = ZERO
+    g = model.body_group_start[i]
+    g_end = g + model.body_group_count[i]
+    while g < g_end:
+        hg = wp.dot(up, model.group_center[g])
+        reach = model.group_reach[g]
+        if hg - reach < depth:
+            wet = hg + reach <= depth
+            e = model.group_elem_start[g]
+            e_end = e + model.group_elem_count[g]
+            group_cd = -ONE  # the group's C_d(Re), once one of its elements faces the flow
+            while e < e_end:
+                el = model.elements[e]
+                vn = wp.dot(el.line, vw)
+                if vn > ZERO:
+                    r = el.pos
+                    a = el.area * vn
+                    if drag_model == DRAG_REYNOLDS:
+                        if group_cd < ZERO:
+                            speed = wp.length(vc + wp.cross(omega, model.group_center[g]))
+                            group_cd = drag_coefficient(model.group_correlation[g], re_scale * model.group_length[g] * speed)
+                        a = a * group_cd
+                    if not wet:
+                        a = a * element_immersion(wp.dot(up, r), el.half_size, wp.dot(up, wp.spatial_top(el.line)), depth)
+                    tx = a * r[0]
+                    ty = a * r[1]
+                    tz = a * r[2]
+                    s0 = s0 + a
+                    s1x = s1x + tx
+                    s1y = s1y + ty
+                    s1z = s1z + tz
+                    sxx = sxx + tx * r[0]
+                    syy = syy + ty * r[1]
+                    szz = szz + tz * r[2]
+                    sxy = sxy + tx * r[1]
+                    sxz = sxz + tx * r[2]
+                    syz = syz + ty * r[2]
+                e += 1
+        g += 1
+    s1 = vec3(s1x, s1y, s1z)
+    force = s0 * vc + wp.cross(omega, s1)
+    s2w = vec3(
+        sxx * omega[0] + sxy * omega[1] + sxz * omega[2],
+        sxy * omega[0] + syy * omega[1] + syz * omega[2],
+        sxz * omega[0] + syz * omega[1] + szz * omega[2],
+    )
+    torque = wp.cross(s1, vc) + (sxx + syy + szz) * omega - s2w
+    f_world = wp.quat_rotate(rot, force)
+    return spatial_vector(wp.quat_rotate(rot, torque) + wp.cross(pos - origin, f_world), f_world)
