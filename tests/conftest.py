@@ -136,33 +136,3 @@ def tiny_sweep(tmp_path_factory):
     (d / "tiny.toml").write_text(tiny_sweep_toml())
     run_sweep(d / "tiny.toml", d / "out", workers=1, progress=False)
     return d / "out"
-
-
-class WalkStepper:
-    """One candidate of the walking kernel advanced one control step per ``step()``, the warm-up
-    off, with its arrays (state, data, cs, cd, metrics) readable in between."""
-
-    def __init__(self, model, ctrl, cmds, liquid, q0=None, qd0=None):
-        from warpwalk import walk as W
-        from warpwalk.balls import NO_BALLS, ball_arrays
-        from warpwalk.kernels.walk_types import CommandArrays
-        from warpwalk.liquid import liquid_arrays
-        from warpwalk.schedule import schedule_arrays
-        from warpwalk.state import State, make_data
-
-        if q0 is None:
-            q0, qd0 = W.initial_state(model, ctrl, cmds, 1)
-        self.state, self.data = State(model, q0, qd0), make_data(model, 1)
-        arrays = ctrl.candidates()
-        arrays.warmup = 0.0
-        self.cs, self.cd = W._controller_state(model, ctrl, self.state, cmds), W._controller_data(model, 1)
-        self.metrics = W._metrics(1)
-        self.args = [model.arrays, liquid_arrays([liquid]), ball_arrays([NO_BALLS], [0.7]), arrays,
-                     schedule_arrays(cmds, CommandArrays), self.cs, self.cd, self.state.arrays, self.data,
-                     self.metrics, 1]  # fmt: skip
-
-    def step(self):
-        from warpwalk.kernels import walk as K
-        from warpwalk.launch import launch
-
-        launch(K.simulate_walk, 1, self.args)

@@ -5,12 +5,13 @@ import pytest
 import warp as wp
 
 import warpwalk as ww
-from conftest import WalkStepper, axis_angle_quat, qmul, quat_exp, rotvec, standing_pose
+from conftest import axis_angle_quat, qmul, quat_exp, rotvec, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
 from warpwalk.controller import PARAM_NAMES, load_controller
 from warpwalk.dynamics import quat_rotate
 from support import controller_probe as P
+from support.walk_stepper import WalkStepper
 from warpwalk.kernels.controller import (
     apparent_gravity,
     combiner_weights,
@@ -27,6 +28,7 @@ from warpwalk.model import JOINT_NV
 from warpwalk.runtime import DEVICE
 from warpwalk.schedule import schedule_arrays
 from warpwalk.state import State, make_data
+from warpwalk.walk_buffers import make_controller_data, make_controller_state, make_metrics
 
 f64 = wp.float64
 G = 9.81
@@ -70,7 +72,7 @@ def run_probe(model, ctrl, q, stage, stance, level=0.0, force=(0.0, 0.0, 0.0), t
     state = State(model, q[None], None if qd is None else qd[None])
     data = make_data(model, 1)
     cmds = [W.CommandSchedule()]
-    cs, cd = W._controller_state(model, ctrl, state, cmds), W._controller_data(model, 1)
+    cs, cd = make_controller_state(model, ctrl, state, cmds), make_controller_data(model, 1)
     if torques is not None:
         cd.joint_torque.assign(torques[None])
     hip = wp.zeros(1, dtype=wp.vec3d, device=DEVICE)
@@ -384,8 +386,8 @@ class Learner:
     def __init__(self, model, ctrl, speed=0.7):
         self.state = State(model, model.q_rest[None])
         self.cmds = [W.CommandSchedule.make(speed=speed)]
-        self.cs = W._controller_state(model, ctrl, self.state, self.cmds)
-        self.metrics = W._metrics(1)
+        self.cs = make_controller_state(model, ctrl, self.state, self.cmds)
+        self.metrics = make_metrics(1)
         self.args = [ctrl.arrays, schedule_arrays(self.cmds, CommandArrays), self.cs, self.metrics]
         self.speed = speed
 
@@ -575,7 +577,7 @@ def test_targets_compose_components_in_order_and_mirror_by_stance(model, ctrl):
     stance: -1.5 -> 1.5), on the right upper arm; the stance shoulder's mirrors it on the left arm."""
     walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
     walker.step()
-    target = walker.cd.body_target.numpy()[0][:, [3, 0, 1, 2]]  # Warp (x, y, z, w) -> (w, x, y, z)
+    target = walker.cdata.body_target.numpy()[0][:, [3, 0, 1, 2]]  # Warp (x, y, z, w) -> (w, x, y, z)
     rot = axis_angle_quat
     x, z = [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
     swing = qmul(rot(x, 0.25), qmul(rot(z, 1.5), rot(x, 0.4)))
@@ -598,7 +600,7 @@ def test_torque_demand_is_the_largest_asked_torque_over_its_limit(ctrl):
     for _ in range(400):
         walker.step()
         tau = walker.data.tau.numpy()[0, 6:]
-        demand = walker.cd.demand.numpy()[0]
+        demand = walker.cdata.demand.numpy()[0]
         assert demand == np.max(np.abs(tau) / (tmax[6:] * 1e6))
         expected_sum += demand * dt
     m = walker.metrics
@@ -613,6 +615,6 @@ def test_saturated_time_counts_the_steps_above_the_limits(ctrl):
     above = 0
     for _ in range(1200):
         walker.step()
-        above += walker.cd.demand.numpy()[0] > 1.0
+        above += walker.cdata.demand.numpy()[0] > 1.0
     assert 0 < above < 1200
     assert walker.metrics.saturated_time.numpy()[0] == pytest.approx(above * model.timestep, rel=1e-9)

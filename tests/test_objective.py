@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import warpwalk as ww
-from conftest import WalkStepper, rotvec
+from conftest import rotvec
+from support.walk_stepper import WalkStepper
 from warpwalk import objective as O
 from warpwalk import walk as W
 from warpwalk.controller import load_controller
@@ -138,7 +139,7 @@ def test_desired_acceleration_counts_every_joint_target(model, ctrl):
     """f_acc's desired part over three control steps from a standing start (no stance swap): the
     second difference of every joint's target, the swing hip and knee IK targets included."""
     walker = WalkStepper(model, ctrl, [W.CommandSchedule.make(speed=0.7)], LiquidSchedule.make(level=0.0))
-    cd, met, data = walker.cd, walker.metrics, walker.data
+    cd, met, data = walker.cdata, walker.metrics, walker.data
     targets, accel = [], []
     for _ in range(3):
         walker.step()

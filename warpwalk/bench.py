@@ -133,13 +133,14 @@ def memory_per_candidate(model: Model, controller) -> dict[str, int]:
     controller's state, scratch, metrics and one row of controller parameters, as in a sweep)."""
     from . import walk
     from .state import State, make_data
+    from .walk_buffers import make_controller_data, make_controller_state, make_metrics
 
     n = 2
     state = State(model, np.tile(standing_pose(model), (n, 1)))
     sim = _bytes_per_candidate(state.arrays, n) + _bytes_per_candidate(make_data(model, n), n)
     cmds = [walk.CommandSchedule()] * n
-    ctrl = (_bytes_per_candidate(walk._controller_state(model, controller, state, cmds), n)
-            + _bytes_per_candidate(walk._controller_data(model, n), n) + _bytes_per_candidate(walk._metrics(n), n)
+    ctrl = (_bytes_per_candidate(make_controller_state(model, controller, state, cmds), n)
+            + _bytes_per_candidate(make_controller_data(model, n), n) + _bytes_per_candidate(make_metrics(n), n)
             + controller.knot_phase.nbytes + controller.knot_value.nbytes + controller.params.nbytes)  # fmt: skip
     return {"simulation": sim, "walk": sim + ctrl}
 

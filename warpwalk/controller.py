@@ -24,7 +24,7 @@ from .errors import UserError
 from .kernels.codes import Frame, Reverse, by_name
 from .kernels.walk_types import NUM_PARAMS, NUM_ROLES, ControllerArrays
 from .model import Model, arr
-from .runtime import DEVICE
+from .runtime import DEVICE, copy_struct
 
 Vec3 = tuple[float, float, float]
 KnotList = tuple[tuple[float, float], ...]
@@ -294,7 +294,7 @@ class Controller:
     def candidates(self, knot_value: np.ndarray | None = None, params: np.ndarray | None = None) -> ControllerArrays:
         """Kernel arrays with per-candidate knot values (N, nc, K) and/or scalars (N, NUM_PARAMS);
         knot phases stay the defaults."""
-        a = _copy_struct(self.arrays)
+        a = copy_struct(ControllerArrays, self.arrays)
         if knot_value is not None:
             n = knot_value.shape[0]
             a.knot_phase = wp.array(np.broadcast_to(self.knot_phase, (n, *self.knot_phase.shape)).copy(), dtype=wp.float64, device=DEVICE)
@@ -322,13 +322,6 @@ class Controller:
                 raise UserError(f"{name}: curve {curve!r} has {self.knot_count[c]} knots")
             knots[:, c, j] = values[:, i]
         return knots, params
-
-
-def _copy_struct(s: ControllerArrays) -> ControllerArrays:
-    c = ControllerArrays()
-    for name in ControllerArrays.vars:
-        setattr(c, name, getattr(s, name))
-    return c
 
 
 def build_controller(model: Model, cfg: ControllerConfig) -> Controller:

@@ -42,7 +42,7 @@ def run_export(args) -> list[dict]:
     source, usd = existing_source(args.source), Path(args.usd)
     files, paths = _targets(source, usd, args.format, args.usd_shapes)
     model = load_character()
-    require_frame_rate(args.fps, model.timestep)
+    require_frame_rate(args.fps, model.timestep, "--fps")
     replay = replay_walks(model, files, fps=args.fps, progress=True)
     created = source.is_dir() and not usd.exists()
     if created:

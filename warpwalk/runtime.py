@@ -37,6 +37,24 @@ def _init_quietly() -> None:
 
 _init_quietly()
 
+
+def zeros(shape, dtype) -> wp.array:
+    """Zero-filled Warp array on the simulation device."""
+    return wp.zeros(shape, dtype=dtype, device=DEVICE)
+
+
+def make_struct(cls, **fields):
+    """Warp struct ``cls`` with the given fields set: the one way the host assembles kernel structs."""
+    s = cls()
+    for name, value in fields.items():
+        setattr(s, name, value)
+    return s
+
+
+def copy_struct(cls, s):
+    """A shallow copy of struct ``s`` of type ``cls`` (the same arrays, its own scalars)."""
+    return make_struct(cls, **{name: getattr(s, name) for name in cls.vars})
+
 _ready: set[int] = set()
 _lock = threading.Lock()
 

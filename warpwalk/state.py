@@ -9,13 +9,9 @@ import warp as wp
 from .errors import UserError
 from .kernels.types import DataArrays, JointControlArrays, StateArrays
 from .model import Model
-from .runtime import DEVICE
+from .runtime import DEVICE, make_struct, zeros
 
 BALL_PARKED = 1.0e6  # m: every coordinate of a ball before its launch (far from everything)
-
-
-def _zeros(shape, dtype):
-    return wp.zeros(shape, dtype=dtype, device=DEVICE)
 
 
 def as_batch(x, width: int, name: str, rows: int | None = None) -> np.ndarray:
@@ -30,13 +26,6 @@ def as_batch(x, width: int, name: str, rows: int | None = None) -> np.ndarray:
     return a
 
 
-def _struct(cls, arrays: dict):
-    s = cls()
-    for k, v in arrays.items():
-        setattr(s, k, v)
-    return s
-
-
 class State:
     """Time-varying state of N candidates (Warp arrays; ``.q``/``.qd`` are (N, nq)/(N, nv) float64)."""
 
@@ -46,20 +35,18 @@ class State:
         qd0 = np.zeros((n, model.nv)) if qd0 is None else as_batch(qd0, model.nv, "qd0", rows=n)
         qd0 = np.broadcast_to(qd0, (n, model.nv))
         self.n = n
-        self.arrays = _struct(
+        self.arrays = make_struct(
             StateArrays,
-            dict(
-                q=wp.array(q0, dtype=wp.float64, device=DEVICE),
-                qd=wp.array(np.ascontiguousarray(qd0), dtype=wp.float64, device=DEVICE),
-                contact_disp=_zeros((n, model.ncp), wp.vec3d),
-                contact_slide=_zeros((n, model.ncp), wp.float64),
-                time=_zeros(n, wp.float64),
-                failed=_zeros(n, wp.int32),
-                ball_pos=wp.array(np.full((n, nballs, 3), BALL_PARKED), dtype=wp.vec3d, device=DEVICE),
-                ball_vel=_zeros((n, nballs), wp.vec3d),
-                ball_rot=wp.array(np.tile([0.0, 0.0, 0.0, 1.0], (n, nballs, 1)), dtype=wp.quatd, device=DEVICE),
-                ball_omega=_zeros((n, nballs), wp.vec3d),
-            ),
+            q=wp.array(q0, dtype=wp.float64, device=DEVICE),
+            qd=wp.array(np.ascontiguousarray(qd0), dtype=wp.float64, device=DEVICE),
+            contact_disp=zeros((n, model.ncp), wp.vec3d),
+            contact_slide=zeros((n, model.ncp), wp.float64),
+            time=zeros(n, wp.float64),
+            failed=zeros(n, wp.int32),
+            ball_pos=wp.array(np.full((n, nballs, 3), BALL_PARKED), dtype=wp.vec3d, device=DEVICE),
+            ball_vel=zeros((n, nballs), wp.vec3d),
+            ball_rot=wp.array(np.tile([0.0, 0.0, 0.0, 1.0], (n, nballs, 1)), dtype=wp.quatd, device=DEVICE),
+            ball_omega=zeros((n, nballs), wp.vec3d),
         )
 
     @property
@@ -83,30 +70,28 @@ def make_data(model: Model, n: int) -> DataArrays:
     """Per-step scratch for n candidates (about 24 kB each for the Bip; see ``warpwalk bench``)."""
     nb, nv, ncp = model.nb, model.nv, model.ncp
     sv, sm = wp.spatial_vectord, wp.spatial_matrixd
-    return _struct(
+    return make_struct(
         DataArrays,
-        dict(
-            body_rot=_zeros((n, nb), wp.quatd),
-            body_pos=_zeros((n, nb), wp.vec3d),
-            body_twist=_zeros((n, nb), sv),
-            body_bias=_zeros((n, nb), sv),
-            dof_motion=_zeros((n, nv), sv),
-            body_fext=_zeros((n, nb), sv),
-            body_art_inertia=_zeros((n, nb), sm),
-            body_art_bias=_zeros((n, nb), sv),
-            dof_aba_w=_zeros((n, nv), sv),
-            dof_aba_y=_zeros((n, nv), wp.float64),
-            body_acc=_zeros((n, nb), sv),
-            body_force=_zeros((n, nb), sv),
-            body_composite=_zeros((n, nb), sm),
-            contact_normal_force=_zeros((n, ncp), wp.float64),
-            body_drag=_zeros((n, nb), sv),
-            body_buoyancy=_zeros((n, nb), sv),
-            body_added_inertia=_zeros((n, nb), sm),
-            added_mass_on=_zeros(n, wp.int32),
-            tau=_zeros((n, nv), wp.float64),
-            qdd=_zeros((n, nv), wp.float64),
-        ),
+        body_rot=zeros((n, nb), wp.quatd),
+        body_pos=zeros((n, nb), wp.vec3d),
+        body_twist=zeros((n, nb), sv),
+        body_bias=zeros((n, nb), sv),
+        dof_motion=zeros((n, nv), sv),
+        body_fext=zeros((n, nb), sv),
+        body_art_inertia=zeros((n, nb), sm),
+        body_art_bias=zeros((n, nb), sv),
+        dof_aba_w=zeros((n, nv), sv),
+        dof_aba_y=zeros((n, nv), wp.float64),
+        body_acc=zeros((n, nb), sv),
+        body_force=zeros((n, nb), sv),
+        body_composite=zeros((n, nb), sm),
+        contact_normal_force=zeros((n, ncp), wp.float64),
+        body_drag=zeros((n, nb), sv),
+        body_buoyancy=zeros((n, nb), sv),
+        body_added_inertia=zeros((n, nb), sm),
+        added_mass_on=zeros(n, wp.int32),
+        tau=zeros((n, nv), wp.float64),
+        qdd=zeros((n, nv), wp.float64),
     )
 
 
@@ -127,6 +112,4 @@ def make_joint_control(model: Model, n: int, tau=None, q_target=None, kp=None, k
     def arr(a):
         return wp.array(a, dtype=wp.float64, device=DEVICE)
 
-    return _struct(
-        JointControlArrays, dict(ctrl_tau=arr(tau), ctrl_q_target=arr(q_target), ctrl_kp=arr(kp), ctrl_kd=arr(kd))
-    )
+    return make_struct(JointControlArrays, ctrl_tau=arr(tau), ctrl_q_target=arr(q_target), ctrl_kp=arr(kp), ctrl_kd=arr(kd))

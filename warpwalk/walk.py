@@ -8,10 +8,9 @@ and, if asked, recordings at a frame rate for USD export and plots.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
-import warp as wp
 
 from . import limits
 from .balls import NO_BALLS, BallThrows, ball_arrays
@@ -20,17 +19,15 @@ from .dynamics import forward_kinematics, quat_rotate
 from .errors import UserError
 from .kernels import dynamics_api
 from .kernels import walk as K
-from .kernels.walk_types import NUM_ROLES, CommandArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
-from .launch import launch
-from .liquid import NO_LIQUID, LiquidSchedule, liquid_arrays
+from .kernels.walk_types import ROLE_STANCE_ANKLE, MetricArrays
+from .liquid import NO_LIQUID, LiquidSchedule
 from .model import Model
 from .poses import standing_pose
 from .recording import Recording, record_frames
-from .runtime import DEVICE, prepare
-from .schedule import Knots, Schedule, schedule_arrays
-from .state import State, make_data
-
-CURVE = 10
+from .runtime import prepare
+from .schedule import Knots, Schedule
+from .speed_window import last_window, window_speeds
+from .walk_buffers import WalkBuffers, center_of_mass, joint_anchor
 
 
 @dataclass(frozen=True)
@@ -44,17 +41,6 @@ class CommandSchedule(Schedule):
     heading: Knots = ((0.0, 0.0),)
 
 
-def _zeros(shape, dtype):
-    return wp.zeros(shape, dtype=dtype, device=DEVICE)
-
-
-def _struct(cls, **arrays):
-    s = cls()
-    for k, v in arrays.items():
-        setattr(s, k, v)
-    return s
-
-
 def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule], n: int):
     """Start of every walk: the standing pose, rotating rigidly about the left (first stance) ankle so
     that the COM moves sideways at LATERAL_SPEED toward the stance foot (the sway of steady walking)
@@ -62,12 +48,8 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
     Returns (q0, qd0)."""
     q = standing_pose(model)
     fk = forward_kinematics(model, q)
-    mass = model.body_mass.numpy()
-    com = (fk["pos"][0] * mass[:, None]).sum(0) / mass.sum()
-    foot = ctrl.arrays.role_body.numpy()[11, 0]  # STANCE_Ankle at left stance
-    parent = model.body_parent.numpy()[foot]
-    ankle = fk["pos"][0, parent] + quat_rotate(fk["quat"][0, parent], model.body_anchor_parent.numpy()[foot])
-    r = com - ankle
+    ankle = joint_anchor(model, fk, ctrl.arrays.role_body.numpy()[ROLE_STANCE_ANKLE, 0])[0]
+    r = center_of_mass(model, fk)[0] - ankle
     qd = np.zeros((n, model.nv))
     for i in range(n):
         c = commands[i % len(commands)].at(0.0)
@@ -79,74 +61,6 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
 
 
 LATERAL_SPEED = 0.15  # m/s toward the first stance foot: the COM, 0.1 m beside it, sways over it and back
-
-
-def _controller_state(model: Model, ctrl: Controller, state: State, commands: list[CommandSchedule]):
-    n = state.n
-    fk = forward_kinematics(model, state.q)
-    rb = ctrl.arrays.role_body.numpy()
-    right_ankle = rb[12, 0]  # SWING_Ankle at left stance
-    parent = model.body_parent.numpy()[right_ankle]
-    ankle = fk["pos"][:, parent] + quat_rotate(fk["quat"][:, parent], model.body_anchor_parent.numpy()[right_ankle])
-    mass = model.body_mass.numpy()
-    com = (fk["pos"] * mass[None, :, None]).sum(1) / mass.sum()
-    heading = 2 * np.arctan2(state.q[:, 5], state.q[:, 3])  # at the start the root is only turned about y
-    off = ankle - com
-    start = np.stack([np.cos(heading) * off[:, 0] - np.sin(heading) * off[:, 2], off[:, 1],
-                      np.sin(heading) * off[:, 0] + np.cos(heading) * off[:, 2]], -1)  # fmt: skip
-    vc = np.array([(commands[i % len(commands)].at(0.0))[1] for i in range(n)])
-    return _struct(
-        ControllerStateArrays,
-        stance=_zeros(n, wp.int32),
-        phase=_zeros(n, wp.float64),
-        swing_start=wp.array(start, dtype=wp.vec3d, device=DEVICE),
-        steps=_zeros(n, wp.int32),
-        curve_sagittal=wp.array(np.ones((n, CURVE)), dtype=wp.float64, device=DEVICE),
-        curve_coronal=wp.array(np.repeat(vc[:, None], 2 * CURVE, 1), dtype=wp.float64, device=DEVICE),
-        obs_sum=_zeros((n, 2 * CURVE), wp.float64),
-        obs_count=_zeros((n, CURVE), wp.float64),
-        prev_coronal_mean=wp.array(vc, dtype=wp.float64, device=DEVICE),
-        step_speed_sum=_zeros(n, wp.float64),
-        step_duration=_zeros(n, wp.float64),
-        delta=_zeros(n, wp.float64),
-        prev_speed_error=_zeros(n, wp.float64),
-        unstable=_zeros(n, wp.int32),
-        unstable_run=_zeros(n, wp.int32),
-        stable_steps=_zeros(n, wp.int32),
-        prev_target=_zeros((n, 2 * NUM_ROLES), wp.vec3d),
-        target_age=_zeros(n, wp.int32),
-        manual_weight=_zeros(n, wp.float64),
-        fallen=_zeros(n, wp.int32),
-        mean_drag=_zeros(n, wp.vec3d),
-    )
-
-
-def _controller_data(model: Model, n: int):
-    return _struct(
-        ControllerDataArrays,
-        role_target=_zeros((n, NUM_ROLES), wp.quatd),
-        body_target=_zeros((n, model.nb), wp.quatd),
-        body_target_w=_zeros((n, model.nb), wp.vec3d),
-        body_frame=_zeros((n, model.nb), wp.int32),
-        joint_torque=_zeros((n, model.nb), wp.vec3d),
-        subtree_force=_zeros((n, model.nb), wp.spatial_vectord),
-        swing_target=_zeros(n, wp.vec3d),
-        effort=_zeros(n, wp.float64),
-        demand=_zeros(n, wp.float64),
-        target_accel=_zeros(n, wp.float64),
-    )
-
-
-def _metrics(n: int):
-    m = _struct(
-        MetricArrays,
-        **{k: _zeros(n, wp.int32) for k in ("fell", "unstable_steps")},
-        **{k: _zeros(n, wp.float64) for k in (
-            "max_stance_slip", "energy", "drag", "accel", "window_time", "distance", "coronal_distance",
-            "desired_distance", "delta_sum", "torque_demand", "saturated_time")},  # fmt: skip
-    )
-    m.fall_time = wp.array(np.full(n, -1.0), dtype=wp.float64, device=DEVICE)
-    return m
 
 
 @dataclass
@@ -218,13 +132,7 @@ def run_walks(
         ctrl.manual_swing = int(manual_swing)
     q0, qd0 = initial_state(model, controller, cmds, n)
     ball_rows = ball_arrays([t for _, _, t in each], [c.at(t.first)[0] for c, _, t in each])
-    state = State(model, q0, qd0, nballs=ball_rows.ball_launch_time.shape[1])
-    data = make_data(model, n)
-    cs = _controller_state(model, controller, state, cmds)
-    cd = _controller_data(model, n)
-    metrics = _metrics(n)
-    args = [model.arrays, liquid_arrays(liqs), ball_rows, ctrl, schedule_arrays(cmds, CommandArrays), cs, cd,
-            state.arrays, data, metrics]  # fmt: skip
+    buf = WalkBuffers.create(model, controller, ctrl, cmds, liqs, ball_rows, q0, qd0)
     dt = model.timestep
     total = int(round(duration / dt))
     samples = set(range(0, total, max(1, int(round(SAMPLE / dt))))) | {total}
@@ -233,25 +141,20 @@ def run_walks(
     done = 0
     for m in sorted(x for x in samples | frames if x <= total):
         if m > done:
-            launch(K.simulate_walk, n, [*args, m - done], threads=threads)
+            buf.advance(m - done, threads=threads)
             done = m
             if on_chunk:
                 on_chunk(done * dt)
         if m in samples:
-            series.append(_sample(metrics, cs, data, done * dt))
+            series.append(_sample(buf, done * dt))
         if m in frames:
-            recorded.append((done * dt, state.q.copy(), state.qd.copy(),
-                             np.concatenate([state.arrays.ball_pos.numpy(), state.arrays.ball_rot.numpy()], -1),
-                             cd.body_target.numpy()[..., [3, 0, 1, 2]].copy(), cs.stance.numpy().copy(),
-                             *_liquid_forces(data)))  # fmt: skip
-    result = WalkResult(metrics=_metric_dict(metrics, cs, state), series=_stack(series))
+            recorded.append(_frame(buf, done * dt))
+    result = WalkResult(metrics=_metric_dict(buf), series=_stack(series))
     if window is not None:
-        _window_speed(result, window)
+        result.metrics.update(window_speeds(*last_window(result.series, window)))
     if fps:
         result.recordings = _recordings(model, recorded, fps, each)
-        result.frames = {k: np.array([r[i] for r in recorded]) for i, k in
-                         ((0, "time"), (1, "q"), (2, "qd"), (4, "target"), (5, "stance"), (6, "drag_force"),
-                          (7, "buoyancy"))}  # fmt: skip
+        result.frames = {k: np.array([getattr(r, k) for r in recorded]) for k in WalkFrame._fields if k != "balls"}
     return result
 
 
@@ -263,9 +166,10 @@ def _liquid_forces(data) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.norm(drag, axis=1), buoy[:, 1].copy()
 
 
-def _sample(metrics, cs, data, t) -> dict:
+def _sample(buf: WalkBuffers, t: float) -> dict:
     """Per-candidate quantities at time t for the series (cumulative distances, Delta, liquid forces)."""
-    drag, buoyancy = _liquid_forces(data)
+    metrics, cs = buf.metrics, buf.cs
+    drag, buoyancy = _liquid_forces(buf.data)
     return {
         "time": t,
         "distance": metrics.distance.numpy().copy(),
@@ -279,26 +183,28 @@ def _sample(metrics, cs, data, t) -> dict:
     }
 
 
+class WalkFrame(NamedTuple):
+    """Every candidate at one recorded frame of ``run_walks``."""
+
+    time: float  # [s]
+    q: np.ndarray  # (N, nq)
+    qd: np.ndarray  # (N, nv)
+    balls: np.ndarray  # (N, nballs, 7): centre [m], then Warp's quaternion (x, y, z, w)
+    target: np.ndarray  # (N, nb, 4): each joint's target (w, x, y, z) in its frame
+    stance: np.ndarray  # (N,)
+    drag_force: np.ndarray  # (N,) [N], as in the series
+    buoyancy: np.ndarray  # (N,) [N]
+
+
+def _frame(buf: WalkBuffers, t: float) -> WalkFrame:
+    st = buf.state
+    return WalkFrame(t, st.q.copy(), st.qd.copy(), np.concatenate([st.arrays.ball_pos.numpy(), st.arrays.ball_rot.numpy()], -1),
+                     buf.cdata.body_target.numpy()[..., [3, 0, 1, 2]].copy(), buf.cs.stance.numpy().copy(),
+                     *_liquid_forces(buf.data))  # fmt: skip
+
+
 def _stack(series: list[dict]) -> dict[str, np.ndarray]:
     return {k: np.array([s[k] for s in series]) for k in series[0]} if series else {}
-
-
-def _window_speed(result: WalkResult, window: float) -> None:
-    """Replace mean/desired speed and speed error by their values over the last ``window`` seconds."""
-    s, m = result.series, result.metrics
-    t = s["time"]
-    k0 = int(np.searchsorted(t, t[-1] - window - 1e-9))
-    _set_speeds(m, s["distance"][-1] - s["distance"][k0], s["desired_distance"][-1] - s["desired_distance"][k0],
-                s["window_time"][-1] - s["window_time"][k0])  # fmt: skip
-
-
-def _set_speeds(m: dict, distance, desired, span) -> None:
-    """m's mean and desired sagittal speeds [m/s] and relative speed error from the distances [m]
-    covered in ``span`` [s] after the warm-up (NaN where span is 0), and ``speed_window`` = span."""
-    per = np.where(span > 0, span, np.nan)
-    m["mean_speed"], m["desired_speed"] = distance / per, desired / per
-    m["speed_error"] = np.abs(m["mean_speed"] - m["desired_speed"]) / np.maximum(np.abs(m["desired_speed"]), 1e-9)
-    m["speed_window"] = np.asarray(span, float).copy()
 
 
 def require_window(duration: float, warmup: float, what: str) -> None:
@@ -308,16 +214,18 @@ def require_window(duration: float, warmup: float, what: str) -> None:
                         "nothing would be measured")  # fmt: skip
 
 
-def require_frame_rate(fps: float, dt: float) -> None:
-    """UserError unless 0 < ``fps`` <= 1 / dt [1/s]: recorded frames are physics steps, one at most per step."""
+def require_frame_rate(fps: float, dt: float, what: str) -> None:
+    """UserError naming ``what`` unless 0 < ``fps`` <= 1 / dt [1/s]: recorded frames are physics steps, one at
+    most per step."""
     if not 0 < fps <= 1.0 / dt:
-        raise UserError(f"--fps: must be > 0 and at most one frame per physics step ({1.0 / dt:g}), got {fps:g}")
+        raise UserError(f"{what}: must be > 0 and at most one frame per physics step ({1.0 / dt:g}), got {fps:g}")
 
 
-def _metric_dict(metrics, cs, state) -> dict[str, np.ndarray]:
+def _metric_dict(buf: WalkBuffers) -> dict[str, np.ndarray]:
     """Metrics of the candidates; the window means are NaN where the walk ended within its warm-up."""
-    m = {k: getattr(metrics, k).numpy().copy() for k in MetricArrays.vars}
-    _set_speeds(m, m["distance"], m["desired_distance"], m["window_time"])
+    cs, state = buf.cs, buf.state
+    m = {k: getattr(buf.metrics, k).numpy().copy() for k in MetricArrays.vars}
+    m.update(window_speeds(m["distance"], m["desired_distance"], m["window_time"]))
     win = np.where(m["window_time"] > 0, m["window_time"], np.nan)
     m["mean_coronal_speed"] = m["coronal_distance"] / win
     m["mean_delta"] = m["delta_sum"] / win
@@ -332,11 +240,11 @@ def _metric_dict(metrics, cs, state) -> dict[str, np.ndarray]:
     return m
 
 
-def _recordings(model, recorded, fps, each) -> list[Recording]:
+def _recordings(model, recorded: list[WalkFrame], fps, each) -> list[Recording]:
     """One Recording per candidate from the frames (time, q, qd, balls) taken during the walk."""
-    times = np.array([r[0] for r in recorded])
-    q = np.array([r[1] for r in recorded])
-    balls = np.array([r[3] for r in recorded])
+    times = np.array([r.time for r in recorded])
+    q = np.array([r.q for r in recorded])
+    balls = np.array([r.balls for r in recorded])
     recs = []
     for c, (_, liq, throw) in enumerate(each):
         extra = {}

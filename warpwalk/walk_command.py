@@ -19,6 +19,7 @@ from .provenance import warp_version
 from .replay import ParamsFile, load_params, sim_progress, walk_controller
 from .schedule import parse_schedule
 from .usd_export import check_usd_path, export_usd
+from .speed_window import last_window, window_speeds
 from .walk import CommandSchedule, load_walk_kernels, require_frame_rate, require_window, run_walks
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
@@ -98,7 +99,7 @@ def run_walk_command(args) -> dict:
     if args.plot:
         check_png_path(args.plot)
     model = load_character(args.character)
-    require_frame_rate(args.fps, model.timestep)
+    require_frame_rate(args.fps, model.timestep, "--fps")
     limits.require_walk(1, duration, args.fps if (args.usd or args.plot) else None, max(args.balls, 0), "--duration")
     walker = walk_controller(model, args.config, params)
     controller = walker.controller
@@ -148,15 +149,9 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
     """The documented JSON object of one walk: ``candidate`` of ``res``, walked in ``liquid`` with ``balls``."""
     c = candidate
     m = {k: v[c] for k, v in res.metrics.items() if np.ndim(v) == 1}
-    s = res.series
-    t = s["time"]
-    k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - 1e-9))
-    span = float(s["window_time"][-1, c] - s["window_time"][k0, c])  # 0: fallen (or failed) before the end window
-    end_error = None
-    if span > 0:
-        end_speed = (s["distance"][-1, c] - s["distance"][k0, c]) / span
-        end_desired = (s["desired_distance"][-1, c] - s["desired_distance"][k0, c]) / span
-        end_error = float(abs(end_speed - end_desired) / max(abs(end_desired), 1e-9))
+    distance, desired, spans = last_window(res.series, CONVERGED_WINDOW)
+    span = float(spans[c])  # 0: fallen (or failed) before the end window
+    end_error = float(window_speeds(distance[c], desired[c], span)["speed_error"]) if span > 0 else None
     sim = float(m["sim_seconds"])
     return {
         "fell": bool(m["fell"]),
