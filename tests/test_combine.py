@@ -14,7 +14,8 @@ import warp as wp
 
 from test_export import assert_one_line_error, run_main
 from warpwalk.combine import SWING_ANKLE, combine
-from warpwalk.controller import default_controller_path, load_controller, load_controller_config
+from warpwalk.controller import default_controller_path, load_controller_config
+from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from support import controller_probe as P
 from warpwalk.objective import OPTIMIZED_CURVES, parameter_names

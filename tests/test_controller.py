@@ -8,7 +8,8 @@ import warpwalk as ww
 from conftest import axis_angle_quat, qmul, quat_exp, rotvec, standing_pose
 from warpwalk import walk as W
 from warpwalk.balls import NO_BALLS, ball_arrays
-from warpwalk.controller import PARAM_NAMES, load_controller
+from warpwalk.controller import PARAM_NAMES
+from warpwalk.controller_arrays import load_controller
 from warpwalk.dynamics import quat_rotate
 from support import controller_probe as P
 from support.walk_stepper import WalkStepper

@@ -7,7 +7,7 @@ default controller reaches". These cells keep the part that holds from regressin
 
 import pytest
 
-from warpwalk.controller import load_controller
+from warpwalk.controller_arrays import load_controller
 from warpwalk.envelope import run_envelope
 from warpwalk.envelope_command import parse_liquids
 

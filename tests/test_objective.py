@@ -11,7 +11,7 @@ from conftest import rotvec
 from support.walk_stepper import WalkStepper
 from warpwalk import objective as O
 from warpwalk import walk as W
-from warpwalk.controller import load_controller
+from warpwalk.controller_arrays import load_controller
 from warpwalk.dynamics import quat_rotate
 from warpwalk.liquid import LiquidSchedule
 

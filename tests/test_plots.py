@@ -15,7 +15,8 @@ from matplotlib.figure import Figure
 
 from test_sweep import TOY
 from warpwalk.balls import BallThrows
-from warpwalk.controller import load_controller, load_controller_config
+from warpwalk.controller import load_controller_config
+from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from warpwalk.liquid import LiquidSchedule
 from warpwalk.plots import DPI, SWEEP_COLUMNS, SWEEP_PANEL, WALK_SIZE, plot_sweep, plot_walk, twist_angle

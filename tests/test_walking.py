@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from warpwalk.balls import BallThrows
-from warpwalk.controller import load_controller
+from warpwalk.controller_arrays import load_controller
 from warpwalk.liquid import LiquidSchedule, load_liquid
 from warpwalk.walk import CommandSchedule, run_walks
 

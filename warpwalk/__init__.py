@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "BallThrows": "balls",
     "CommandSchedule": "walk",
-    "Controller": "controller",
+    "Controller": "controller_arrays",
     "LiquidSchedule": "liquid",
     "Model": "model",
     "Recording": "recording",
@@ -31,7 +31,7 @@ _EXPORTS = {
     "inverse_dynamics": "dynamics",
     "liquid_wrench": "liquid",
     "load_character": "model",
-    "load_controller": "controller",
+    "load_controller": "controller_arrays",
     "load_liquid": "liquid",
     "mass_matrix": "dynamics",
     "run_sweep": "sweep",

@@ -15,7 +15,7 @@ import warp as wp
 
 from .errors import UserError
 from .kernels.types import BallArrays
-from .runtime import DEVICE
+from .runtime import DEVICE, make_struct
 
 TORSO_ABOVE_PELVIS = 0.45  # m
 G = 9.81
@@ -77,17 +77,18 @@ def ball_arrays(throws: list[BallThrows], walk_speeds: list[float]) -> BallArray
     def pad(x, fill):
         return np.concatenate([x, np.full((k - len(x), *x.shape[1:]), fill)]) if len(x) < k else x
 
-    a = BallArrays()
-    a.ball_launch_time = wp.array(np.stack([pad(r[0], np.inf) for r in rows]), dtype=wp.float64, device=DEVICE)
-    a.ball_launch_offset = wp.array(np.stack([pad(r[1], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE)
-    a.ball_launch_velocity = wp.array(np.stack([pad(r[2], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE)
     th = [throws[i % len(throws)] for i in range(n)]
-    a.ball_radius = wp.array([t.radius for t in th], dtype=wp.float64, device=DEVICE)
-    a.ball_mass = wp.array([t.mass for t in th], dtype=wp.float64, device=DEVICE)
-    a.ball_friction = wp.array([t.friction for t in th], dtype=wp.float64, device=DEVICE)
-    a.ball_stiffness = wp.array([t.stiffness for t in th], dtype=wp.float64, device=DEVICE)
-    a.ball_damping = wp.array([t.damping for t in th], dtype=wp.float64, device=DEVICE)
-    return a
+
+    def per_row(key):
+        return wp.array([getattr(t, key) for t in th], dtype=wp.float64, device=DEVICE)
+
+    return make_struct(
+        BallArrays,
+        ball_launch_time=wp.array(np.stack([pad(r[0], np.inf) for r in rows]), dtype=wp.float64, device=DEVICE),
+        ball_launch_offset=wp.array(np.stack([pad(r[1], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE),
+        ball_launch_velocity=wp.array(np.stack([pad(r[2], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE),
+        **{f"ball_{key}": per_row(key) for key in ("radius", "mass", "friction", "stiffness", "damping")},
+    )
 
 
 NO_BALLS = BallThrows()

@@ -53,7 +53,7 @@ class _Warpwalk:
     """The three warpwalk scenarios; each call runs ``n`` candidates for ``steps`` steps."""
 
     def __init__(self, model: Model, threads: int | None, water: LiquidSchedule):
-        from .controller import load_controller
+        from .controller_arrays import load_controller
 
         self.model = model
         self.water = water

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from .controller import Controller, build_controller, default_controller_path, load_controller, load_controller_config
+from .controller import default_controller_path, load_controller_config
+from .controller_arrays import Controller, build_controller, load_controller
 from .errors import UserError
 from .files import atomic_path
 from .model import load_character

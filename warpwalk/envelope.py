@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import Controller
+from .controller_arrays import Controller
 from .liquid import SEED_LIQUID, LiquidPreset, LiquidSchedule
 from .model import Model
 from .walk import CommandSchedule, run_walks

@@ -9,7 +9,7 @@ names that read them (see ``launch.bind``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ import warp as wp
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
 from .kernels.codes import Correlation, JointType, ShapeType, by_name
 from .kernels.types import ModelArrays, SurfaceElement
-from .runtime import DEVICE
+from .runtime import DEVICE, make_struct
 from .surface import box_voxel_grid, shape_elements, shape_volume
 
 JOINT_TYPES = by_name(JointType)
@@ -30,7 +30,8 @@ JOINT_NV = {"free": 6, "ball": 3, "hinge": 1, "universal": 2}  # qvel DOFs per j
 class Model:
     """Static character data shared by every candidate.
 
-    Shapes: nb bodies, nv velocity DOFs, nq position coordinates, ncp contact points.
+    Shapes: nb bodies, nv velocity DOFs, nq position coordinates, ncp contact points. The kernel
+    arrays and scalars are one ModelArrays struct, ``arrays``, whose fields read as the Model's.
     """
 
     config: CharacterConfig
@@ -44,63 +45,13 @@ class Model:
     nq: int
     nv: int
     ncp: int
-    # Model arrays (Warp, float64 unless noted):
-    body_parent: wp.array  # parent body index, -1 for the root, int32 (nb,)
-    body_jtype: wp.array  # joint type code (kernels/joints.py), int32 (nb,)
-    body_q_start: wp.array  # first qpos index of the body's joint, int32 (nb,)
-    body_qd_start: wp.array  # first qvel index of the body's joint, int32 (nb,)
-    body_anchor_parent: wp.array  # joint anchor in the parent frame [m], vec3 (nb,)
-    body_anchor_child: wp.array  # joint anchor in the child frame [m], vec3 (nb,)
-    body_axis0: wp.array  # hinge axis / universal first axis / ball swing axis, vec3 (nb,)
-    body_axis1: wp.array  # universal second axis / ball twist axis, vec3 (nb,)
-    body_mass: wp.array  # [kg] (nb,)
-    body_inertia: wp.array  # principal inertia about the CoM, body axes [kg m^2], vec3 (nb,)
-    dof_limit_lower: wp.array  # [rad] (nv,)
-    dof_limit_upper: wp.array  # [rad] (nv,)
-    dof_tau_max: wp.array  # torque limit [N m] (nv,); the root's 6 DOFs: 0 (unactuated)
-    contact_body: wp.array  # body of each contact point, int32 (ncp,)
-    contact_pos: wp.array  # contact sphere centre in the body frame [m], vec3 (ncp,)
-    contact_radius: wp.array  # contact sphere radius [m] (0 for box points) (ncp,)
-    contact_mu: wp.array  # Coulomb friction coefficient (ncp,)
-    body_contact_start: wp.array  # first contact point of each body (points sorted by body), int32 (nb,)
-    body_contact_count: wp.array  # contact points of each body, int32 (nb,)
-    gravity: wp.vec3d = field(default=None)  # [m/s^2]
-    timestep: float = 0.0  # [s]
-    contact_kn: float = 0.0  # normal stiffness [N/m]
-    contact_cn: float = 0.0  # normal damping [N s/m]
-    contact_kt: float = 0.0  # tangential stiffness [N/m]
-    contact_ct: float = 0.0  # tangential damping [N s/m]
-    contact_slide_load: float = 0.0  # [N] (see kernels/contact.py)
-    limit_stiffness: float = 0.0  # [N m/rad]
-    limit_damping: float = 0.0  # [N m s/rad]
-    # liquid model (see kernels/types.py ModelArrays for shapes and units)
-    elem_body: wp.array = None  # body of each surface element, int32 (ne,)
-    elements: wp.array = None  # SurfaceElement records (ne,)
-    body_group_start: wp.array = None
-    body_group_count: wp.array = None
-    group_elem_start: wp.array = None
-    group_elem_count: wp.array = None
-    group_center: wp.array = None
-    group_reach: wp.array = None
-    group_length: wp.array = None
-    group_correlation: wp.array = None
-    body_bound_radius: wp.array = None
-    shape_body: wp.array = None
-    shape_type: wp.array = None
-    shape_a: wp.array = None
-    shape_b: wp.array = None
-    shape_radius: wp.array = None
-    shape_volume: wp.array = None
-    shape_voxel_grid: wp.array = None
-    shape_voxel_volume: wp.array = None
-    capsule_slices: int = 0
-    arrays: ModelArrays = field(default=None)  # the kernel arrays above as one struct
+    arrays: ModelArrays  # the kernel data (kernels/types.py), also read as attributes: model.body_mass, ...
 
-    def __post_init__(self):
-        a = ModelArrays()
-        for name in ModelArrays.cls.__annotations__:
-            setattr(a, name, getattr(self, name))
-        self.arrays = a
+    def __getattr__(self, name: str):
+        """A field of ``arrays`` (see ModelArrays for shapes and units)."""
+        if name in ModelArrays.vars:
+            return getattr(self.arrays, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def total_mass(self) -> float:
@@ -234,36 +185,39 @@ def build_model(cfg: CharacterConfig) -> Model:
         nq=nq,
         nv=nv,
         ncp=len(cb),
-        body_parent=arr(parent, int),
-        body_jtype=arr(jtype, int),
-        body_q_start=arr(qs, int),
-        body_qd_start=arr(ds, int),
-        body_anchor_parent=arr(a_par, wp.vec3d),
-        body_anchor_child=arr(a_chi, wp.vec3d),
-        body_axis0=arr(ax0, wp.vec3d),
-        body_axis1=arr(ax1, wp.vec3d),
-        body_mass=arr([bodies[b].mass for b in names], wp.float64),
-        body_inertia=arr([bodies[b].principal_inertia for b in names], wp.vec3d),
-        dof_limit_lower=arr(lo, wp.float64),
-        dof_limit_upper=arr(hi, wp.float64),
-        dof_tau_max=arr(tmax, wp.float64),
-        contact_body=arr(cb, int),
-        contact_pos=arr(cp, wp.vec3d),
-        contact_radius=arr(cr, wp.float64),
-        contact_mu=arr(cm, wp.float64),
-        body_contact_start=arr(np.searchsorted(cb, np.arange(len(names))), int),
-        body_contact_count=arr(np.bincount(cb, minlength=len(names)), int),
-        gravity=wp.vec3d(*cfg.gravity),
-        timestep=cfg.timestep,
-        contact_kn=c.normal_stiffness,
-        contact_cn=c.normal_damping,
-        contact_kt=c.tangential_stiffness,
-        contact_ct=c.tangential_damping,
-        contact_slide_load=c.slide_load,
-        limit_stiffness=cfg.joint_limits.stiffness,
-        limit_damping=cfg.joint_limits.damping,
-        capsule_slices=cfg.liquid.capsule_slices,
-        **{k: arr(v, t) for k, (v, t) in liquid.items()},
+        arrays=make_struct(
+            ModelArrays,
+            body_parent=arr(parent, int),
+            body_jtype=arr(jtype, int),
+            body_q_start=arr(qs, int),
+            body_qd_start=arr(ds, int),
+            body_anchor_parent=arr(a_par, wp.vec3d),
+            body_anchor_child=arr(a_chi, wp.vec3d),
+            body_axis0=arr(ax0, wp.vec3d),
+            body_axis1=arr(ax1, wp.vec3d),
+            body_mass=arr([bodies[b].mass for b in names], wp.float64),
+            body_inertia=arr([bodies[b].principal_inertia for b in names], wp.vec3d),
+            dof_limit_lower=arr(lo, wp.float64),
+            dof_limit_upper=arr(hi, wp.float64),
+            dof_tau_max=arr(tmax, wp.float64),
+            contact_body=arr(cb, int),
+            contact_pos=arr(cp, wp.vec3d),
+            contact_radius=arr(cr, wp.float64),
+            contact_mu=arr(cm, wp.float64),
+            body_contact_start=arr(np.searchsorted(cb, np.arange(len(names))), int),
+            body_contact_count=arr(np.bincount(cb, minlength=len(names)), int),
+            gravity=wp.vec3d(*cfg.gravity),
+            timestep=cfg.timestep,
+            contact_kn=c.normal_stiffness,
+            contact_cn=c.normal_damping,
+            contact_kt=c.tangential_stiffness,
+            contact_ct=c.tangential_damping,
+            contact_slide_load=c.slide_load,
+            limit_stiffness=cfg.joint_limits.stiffness,
+            limit_damping=cfg.joint_limits.damping,
+            capsule_slices=cfg.liquid.capsule_slices,
+            **{k: arr(v, t) for k, (v, t) in liquid.items()},
+        ),
     )
 
 
@@ -353,7 +307,6 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
     groups, g_shape = _element_groups(np.asarray(eb), np.asarray(es), pos, half, nb)
     reynolds = [_reynolds_length(s) for _, s in shapes]
     return {
-        "elem_body": (eb, int),
         "elements": (_element_records(pos, normal, np.concatenate(ea), half), SurfaceElement),
         **groups,
         "group_length": ([reynolds[k][0] for k in g_shape], wp.float64),

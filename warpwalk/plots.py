@@ -20,7 +20,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from .controller import load_controller_config
+from .controller import default_delta_max
 from .dynamics import forward_kinematics
 from .errors import UserError
 from .files import atomic_path, check_output_dir
@@ -185,7 +185,7 @@ def plot_walk(model: Model, result: WalkResult, path, candidate: int = 0, delta_
     to the fall with the liquid line.
     """
     d = walk_plot_data(model, result, candidate)
-    bound = load_controller_config().learning.delta_max if delta_max is None else delta_max
+    bound = default_delta_max() if delta_max is None else delta_max
     fig = Figure(figsize=WALK_SIZE, dpi=DPI, layout="constrained")
     grid = fig.add_gridspec(4, 2, height_ratios=(1, 1, 1, 1.3))
     ax = fig.add_subplot(grid[0, 0])

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import ranges
-from .controller import Controller, load_controller
+from .controller_arrays import Controller, load_controller
 from .errors import UserError
 from .model import Model
 from .objective import cell_walks

@@ -15,7 +15,7 @@ import numpy as np
 import warp as wp
 
 from .errors import UserError
-from .runtime import DEVICE
+from .runtime import DEVICE, make_struct
 
 Knots = tuple[tuple[float, float], ...]
 
@@ -93,7 +93,5 @@ def schedule_arrays(schedules: list[Schedule], struct_cls):
     for r, (s, t) in enumerate(zip(schedules, times)):
         kt[r] = np.r_[t, t[-1] + 1.0 + np.arange(k - len(t))]
         kv[r] = s.at(kt[r])
-    a = struct_cls()
-    a.knot_time = wp.array(kt, dtype=wp.float64, device=DEVICE)
-    a.knot_value = wp.array(kv, dtype=wp.vec4d, device=DEVICE)
-    return a
+    return make_struct(struct_cls, knot_time=wp.array(kt, dtype=wp.float64, device=DEVICE),
+                       knot_value=wp.array(kv, dtype=wp.vec4d, device=DEVICE))  # fmt: skip

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import limits
 from .balls import NO_BALLS, BallThrows, ball_arrays
-from .controller import Controller
+from .controller_arrays import Controller
 from .dynamics import forward_kinematics, quat_rotate
 from .errors import UserError
 from .kernels import dynamics_api
