@@ -25,6 +25,9 @@ from .types import BallArrays, DataArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
 
+FRICTION_SLIP_SPEED = wp.constant(f64(0.01))  # sliding speed below which Coulomb friction is scaled down [m/s]
+SOLID_SPHERE_INERTIA = wp.constant(f64(0.4))  # I = 0.4 m r^2 of a uniform ball
+
 @wp.func
 def closest_on_shape(model: ModelArrays, s: int, p_local: vec3) -> vec3:
     """Closest point of shape s's core (sphere centre, capsule segment, box) to p_local, body frame."""
@@ -52,7 +55,7 @@ def contact_force(depth: f64, normal: vec3, v_rel: vec3, kn: f64, cn: f64, mu: f
     speed = wp.length(vt)
     ft = vec3(ZERO, ZERO, ZERO)
     if speed > ZERO:
-        ft = -(mu * fn * wp.min(ONE, speed / f64(0.01)) / speed) * vt
+        ft = -(mu * fn * wp.min(ONE, speed / FRICTION_SLIP_SPEED) / speed) * vt
     return fn * normal + ft
 
 
@@ -136,7 +139,7 @@ def eval_balls(
             force = force + vec3(lf[0], lf[1], lf[2])
             if added_mass != 0:
                 carried = m + HALF * liquid[1] * lf[3]
-        inertia = f64(0.4) * m * r * r
+        inertia = SOLID_SPHERE_INERTIA * m * r * r
         v = v + (dt / carried) * force
         w = w + (dt / inertia) * torque
         state.ball_vel[cid, k] = v

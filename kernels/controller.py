@@ -13,6 +13,10 @@ from .spatial import HALF, ONE, ZERO, f64, quat, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
 
+MIN_GRAVITY_FRACTION = wp.constant(f64(0.2))  # apparent gravity floor, as a fraction of g
+LEG_REACH = wp.constant(f64(0.993))  # farthest IK ankle target, as a fraction of the leg's full length
+KNEE_MIN_BEND = wp.constant(f64(1.0e-6))  # nearest IK ankle target beyond |r1 - r2| [m]
+
 
 @wp.func
 def hermite(s: f64, v0: f64, v1: f64, m0: f64, m1: f64, h: f64) -> f64:
@@ -106,7 +110,7 @@ def drag_at_command(drag: f64, vd: f64, mean: f64) -> f64:
 def apparent_gravity(g: f64, lift: f64, mass: f64) -> f64:
     """Gravity felt by a body of ``mass`` [kg] with buoyancy ``lift`` [N]: g - lift / mass [m/s^2], floored
     at 0.2 g so the IPM formula stays defined when the character (nearly) floats."""
-    return wp.max(g - lift / mass, f64(0.2) * g)
+    return wp.max(g - lift / mass, MIN_GRAVITY_FRACTION * g)
 
 
 @wp.func
@@ -154,13 +158,13 @@ def scale_torque(torque: vec3, rot_child: quat, scale: vec3) -> vec3:
 def two_link_knee(hip: vec3, target: vec3, normal: vec3, r1: f64, r2: f64):
     """Knee position and reachable ankle target of a two-link leg (thigh r1, shank r2 [m]) from the
     hip toward an ankle target, the leg in the plane whose normal is ``normal`` (knee axis), the
-    knee on the side of d x n. Targets beyond 0.993 (r1 + r2) (or nearer than |r1 - r2|) are
+    knee on the side of d x n. Targets beyond LEG_REACH (r1 + r2) (or nearer than |r1 - r2|) are
     moved along the hip-target line to that distance.
     """
     line = target - hip
     dist = wp.length(line)
     d1 = line / dist
-    r = wp.clamp(dist, wp.abs(r1 - r2) + f64(1.0e-6), f64(0.993) * (r1 + r2))
+    r = wp.clamp(dist, wp.abs(r1 - r2) + KNEE_MIN_BEND, LEG_REACH * (r1 + r2))
     a = (r1 * r1 - r2 * r2 + r * r) / (f64(2.0) * r)
     h = wp.sqrt(wp.max(r1 * r1 - a * a, ZERO))
     n = wp.normalize(normal - wp.dot(normal, d1) * d1)

@@ -89,5 +89,5 @@ def compute_liquid_wrench(
     cid = wp.tid() + cid_offset
     eval_kinematics(cid, model, q_in, qd_in, data)
     row = cid % liquid.knot_time.shape[0]
-    fluid = schedule_at(f64(0.0), liquid.knot_time, liquid.knot_value, row)
-    eval_liquid_forces(cid, model, data, data.body_pos[cid, 0], fluid, liquid.drag_model[row], liquid.added_mass[row])
+    liquid_now = schedule_at(f64(0.0), liquid.knot_time, liquid.knot_value, row)
+    eval_liquid_forces(cid, model, data, data.body_pos[cid, 0], liquid_now, liquid.drag_model[row], liquid.added_mass[row])

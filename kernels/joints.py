@@ -208,32 +208,32 @@ def joint_pd_forces(
     qd: wp.array2d(dtype=f64),
     q_target: wp.array2d(dtype=f64),
     cid: int,
-    tid: int,
+    target_row: int,
     qs: int,
     ds: int,
     dof_kp: wp.array2d(dtype=f64),
     dof_kd: wp.array2d(dtype=f64),
-    pid: int,
+    gain_row: int,
     tau: wp.array2d(dtype=f64),
 ):
     """Add joint-space PD torques tau = kp (q_target - q) - kd qd (BALL: rotation-vector error
-    in the child frame). ``tid``/``pid`` index the per-candidate target and gain rows. FREE: none.
+    in the child frame). ``target_row`` / ``gain_row`` index the per-candidate target and gain rows. FREE: none.
     A joint whose gains are all zero is skipped."""
     n = joint_dof_count(jtype)
     if jtype == JOINT_FREE:
         return
     gains = ZERO
     for k in range(n):
-        gains = gains + wp.abs(dof_kp[pid, ds + k]) + wp.abs(dof_kd[pid, ds + k])
+        gains = gains + wp.abs(dof_kp[gain_row, ds + k]) + wp.abs(dof_kd[gain_row, ds + k])
     if gains == ZERO:
         return
     if jtype == JOINT_BALL:
         r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
-        rt = quat_from_wxyz(q_target[tid, qs], q_target[tid, qs + 1], q_target[tid, qs + 2], q_target[tid, qs + 3])
+        rt = quat_from_wxyz(q_target[target_row, qs], q_target[target_row, qs + 1], q_target[target_row, qs + 2], q_target[target_row, qs + 3])
         e = quat_rotvec(wp.quat_inverse(r) * rt)
         for k in range(3):
-            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * e[k] - dof_kd[pid, ds + k] * qd[cid, ds + k]
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[gain_row, ds + k] * e[k] - dof_kd[gain_row, ds + k] * qd[cid, ds + k]
     else:
         for k in range(n):
-            err = q_target[tid, qs + k] - q[cid, qs + k]
-            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * err - dof_kd[pid, ds + k] * qd[cid, ds + k]
+            err = q_target[target_row, qs + k] - q[cid, qs + k]
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[gain_row, ds + k] * err - dof_kd[gain_row, ds + k] * qd[cid, ds + k]

@@ -19,12 +19,10 @@ import warp as wp
 
 from .balls import eval_balls
 from .contact import eval_ground_contacts
+from .joints import joint_integrate, joint_limit_forces, joint_pd_forces
 from .liquid import eval_liquid_forces
 from .schedule import schedule_at
-from .joints import joint_integrate, joint_limit_forces, joint_pd_forces
 from .spatial import spvec
-
-vec4 = wp.vec4d
 from .tree import eval_aba, eval_kinematics
 from .types import BallArrays, DataArrays, JointControlArrays, LiquidArrays, ModelArrays, StateArrays
 
@@ -34,7 +32,7 @@ wp.set_module_options({"enable_backward": False})
 @wp.func
 def begin_step(
     cid: int, model: ModelArrays, liquid: LiquidArrays, balls: BallArrays, state: StateArrays, data: DataArrays
-) -> vec4:
+) -> wp.vec4d:
     """Kinematics and external forces (liquid, ground, thrown balls) of the current state; advances the balls.
 
     Returns the liquid (level, density, viscosity, C_d) at the current time.
@@ -44,11 +42,11 @@ def begin_step(
     for i in range(model.body_parent.shape[0]):
         data.body_fext[cid, i] = spvec()
     row = cid % liquid.knot_time.shape[0]
-    fluid = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, row)
-    eval_liquid_forces(cid, model, data, origin, fluid, liquid.drag_model[row], liquid.added_mass[row])
+    liquid_now = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, row)
+    eval_liquid_forces(cid, model, data, origin, liquid_now, liquid.drag_model[row], liquid.added_mass[row])
     eval_ground_contacts(cid, model, state, data, origin)
-    eval_balls(cid, model, balls, state, data, origin, fluid, liquid.drag_model[row], liquid.added_mass[row])
-    return fluid
+    eval_balls(cid, model, balls, state, data, origin, liquid_now, liquid.drag_model[row], liquid.added_mass[row])
+    return liquid_now
 
 
 @wp.func
@@ -99,18 +97,18 @@ def simulate_joint_control(
 ):
     """Advance each candidate by ``nsteps`` steps under joint-space commands (JointControlArrays)."""
     cid = wp.tid() + cid_offset
-    ft = cid % control.ctrl_tau.shape[0]
-    fq = cid % control.ctrl_q_target.shape[0]
-    fk = cid % control.ctrl_kp.shape[0]
+    tau_row = cid % control.ctrl_tau.shape[0]
+    target_row = cid % control.ctrl_q_target.shape[0]
+    gain_row = cid % control.ctrl_kp.shape[0]
     for s in range(nsteps):
         if state.failed[cid] != 0:
             return
         begin_step(cid, model, liquid, balls, state, data)
         for k in range(state.qd.shape[1]):
-            data.tau[cid, k] = control.ctrl_tau[ft, k]
+            data.tau[cid, k] = control.ctrl_tau[tau_row, k]
         for i in range(model.body_parent.shape[0]):
             joint_pd_forces(
-                model.body_jtype[i], state.q, state.qd, control.ctrl_q_target, cid, fq,
-                model.body_q_start[i], model.body_qd_start[i], control.ctrl_kp, control.ctrl_kd, fk, data.tau,
+                model.body_jtype[i], state.q, state.qd, control.ctrl_q_target, cid, target_row,
+                model.body_q_start[i], model.body_qd_start[i], control.ctrl_kp, control.ctrl_kd, gain_row, data.tau,
             )  # fmt: skip
         finish_step(cid, model, state, data)
