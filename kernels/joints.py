@@ -36,7 +36,7 @@ def joint_dof_count(jtype: int) -> int:
 
 
 @wp.func
-def joint_rotation(jtype: int, q: wp.array2d(dtype=f64), cid: int, qs: int, axis0: vec3, axis1: vec3) -> quat:
+def joint_rotation(cid: int, jtype: int, q: wp.array2d(dtype=f64), qs: int, axis0: vec3, axis1: vec3) -> quat:
     """Orientation of the child relative to the parent (FREE: the root's world orientation)."""
     if jtype == JOINT_FREE:
         return wp.normalize(quat_from_wxyz(q[cid, qs + 3], q[cid, qs + 4], q[cid, qs + 5], q[cid, qs + 6]))
@@ -62,7 +62,7 @@ def joint_dof_axis(jtype: int, k: int, rot_parent: quat, rot_child: mat33, axis0
 
 @wp.func
 def joint_integrate(
-    jtype: int, q: wp.array2d(dtype=f64), qd: wp.array2d(dtype=f64), cid: int, qs: int, ds: int, dt: f64
+    cid: int, jtype: int, q: wp.array2d(dtype=f64), qd: wp.array2d(dtype=f64), qs: int, ds: int, dt: f64
 ):
     """Advance one joint's coordinates by dt [s] with its (already updated) velocities.
 
@@ -140,10 +140,10 @@ def soft_limit_torque(x: f64, rate: f64, lower: f64, upper: f64, stiffness: f64,
 
 @wp.func
 def joint_limit_forces(
+    cid: int,
     jtype: int,
     q: wp.array2d(dtype=f64),
     qd: wp.array2d(dtype=f64),
-    cid: int,
     qs: int,
     ds: int,
     axis0: vec3,
@@ -203,11 +203,11 @@ def joint_limit_forces(
 
 @wp.func
 def joint_pd_forces(
+    cid: int,
     jtype: int,
     q: wp.array2d(dtype=f64),
     qd: wp.array2d(dtype=f64),
     q_target: wp.array2d(dtype=f64),
-    cid: int,
     target_row: int,
     qs: int,
     ds: int,

@@ -65,7 +65,7 @@ def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArra
         data.tau[cid, k] = wp.clamp(t, -m, m)
     for i in range(model.body_parent.shape[0]):
         joint_limit_forces(
-            model.body_jtype[i], state.q, state.qd, cid, model.body_q_start[i], model.body_qd_start[i],
+            cid, model.body_jtype[i], state.q, state.qd, model.body_q_start[i], model.body_qd_start[i],
             model.body_axis0[i], model.body_axis1[i], model.dof_limit_lower, model.dof_limit_upper,
             model.limit_stiffness, model.limit_damping, data.tau,
         )  # fmt: skip
@@ -80,7 +80,7 @@ def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArra
     for k in range(nv):
         state.qd[cid, k] = state.qd[cid, k] + dt * data.qdd[cid, k]
     for i in range(model.body_parent.shape[0]):
-        joint_integrate(model.body_jtype[i], state.q, state.qd, cid, model.body_q_start[i], model.body_qd_start[i], dt)
+        joint_integrate(cid, model.body_jtype[i], state.q, state.qd, model.body_q_start[i], model.body_qd_start[i], dt)
     state.time[cid] = state.time[cid] + dt
 
 
@@ -108,7 +108,7 @@ def simulate_joint_control(
             data.tau[cid, k] = control.ctrl_tau[tau_row, k]
         for i in range(model.body_parent.shape[0]):
             joint_pd_forces(
-                model.body_jtype[i], state.q, state.qd, control.ctrl_q_target, cid, target_row,
+                cid, model.body_jtype[i], state.q, state.qd, control.ctrl_q_target, target_row,
                 model.body_q_start[i], model.body_qd_start[i], control.ctrl_kp, control.ctrl_kd, gain_row, data.tau,
             )  # fmt: skip
         finish_step(cid, model, state, data)

@@ -58,7 +58,7 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
         qs = model.body_q_start[i]
         ds = model.body_qd_start[i]
         p = model.body_parent[i]
-        rot = joint_rotation(jt, q, cid, qs, model.body_axis0[i], model.body_axis1[i])
+        rot = joint_rotation(cid, jt, q, qs, model.body_axis0[i], model.body_axis1[i])
         pos = origin
         twist = spvec()
         bias = spvec()
@@ -98,7 +98,7 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
 
 
 @wp.func
-def body_inertia(model: ModelArrays, data: DataArrays, cid: int, i: int, origin: vec3) -> spmat:
+def body_inertia(cid: int, model: ModelArrays, data: DataArrays, i: int, origin: vec3) -> spmat:
     """Spatial inertia of body ``i`` about o (needs eval_kinematics first)."""
     rm = wp.quat_to_matrix(data.body_rot[cid, i])
     return spatial_inertia(model.body_mass[i], model.body_inertia[i], rm, data.body_pos[cid, i] - origin)
@@ -129,7 +129,7 @@ def eval_rnea(cid: int, model: ModelArrays, qdd: wp.array2d(dtype=f64), data: Da
         for k in range(joint_dof_count(model.body_jtype[i])):
             a = a + data.dof_motion[cid, ds + k] * qdd[cid, ds + k]
         data.body_acc[cid, i] = a
-        inertia = body_inertia(model, data, cid, i, origin)
+        inertia = body_inertia(cid, model, data, i, origin)
         v = data.body_twist[cid, i]
         data.body_force[cid, i] = inertia * a + wp.spatial_cross_dual(v, inertia * v) - data.body_fext[cid, i]
     for ii in range(nb):
@@ -149,7 +149,7 @@ def eval_crba(cid: int, model: ModelArrays, data: DataArrays, mass_out: wp.array
     nb = model.body_parent.shape[0]
     origin = data.body_pos[cid, 0]
     for i in range(nb):
-        data.body_composite[cid, i] = body_inertia(model, data, cid, i, origin)
+        data.body_composite[cid, i] = body_inertia(cid, model, data, i, origin)
     for ii in range(nb):
         i = nb - 1 - ii
         p = model.body_parent[i]
@@ -170,7 +170,7 @@ def eval_crba(cid: int, model: ModelArrays, data: DataArrays, mass_out: wp.array
 
 
 @wp.func
-def ball_articulate(ia: spmat, pa: spvec, r: vec3, tau_w: vec3, data: DataArrays, cid: int, ds: int):
+def ball_articulate(cid: int, ia: spmat, pa: spvec, r: vec3, tau_w: vec3, data: DataArrays, ds: int):
     """Ball-joint step of the ABA reverse pass in world axes about the anchor r (relative to o).
 
     With T = [1; [r]x] (rotations about the anchor) and U = I^A T: J = T^T I^A T,
@@ -195,7 +195,7 @@ def ball_articulate(ia: spmat, pa: spvec, r: vec3, tau_w: vec3, data: DataArrays
 
 
 @wp.func
-def axes_articulate(ia: spmat, pa: spvec, tau: wp.array2d(dtype=f64), data: DataArrays, cid: int, ds: int, n: int):
+def axes_articulate(cid: int, ia: spmat, pa: spvec, tau: wp.array2d(dtype=f64), data: DataArrays, ds: int, n: int):
     """Hinge (n = 1) or universal (n = 2) step of the ABA reverse pass with the joint's axes S.
 
     U = I^A S, D = S^T U, g = tau - S^T p^A; stores W = U D^-1 in data.dof_aba_w
@@ -233,7 +233,7 @@ def eval_aba(cid: int, model: ModelArrays, tau: wp.array2d(dtype=f64), data: Dat
     """Forward dynamics qdd = M^-1 (tau - C + J^T f_ext) by the articulated-body algorithm.
 
     Needs eval_kinematics first; data.body_fext holds the external forces and, while
-    data.added_mass_on, data.body_added_inertia the liquid's added mass (kernels/liquid.py).
+    data.added_mass_on, data.body_added_inertia the liquid's added mass (kernels/buoyancy.py).
     Per DOF, data.dof_aba_w holds W = U D^-1 and data.dof_aba_y y = D^-1 u (for
     ball joints in world axes), so the forward pass is qdd = y - W^T a.
     """
@@ -241,7 +241,7 @@ def eval_aba(cid: int, model: ModelArrays, tau: wp.array2d(dtype=f64), data: Dat
     origin = data.body_pos[cid, 0]
     a0 = gravity_base_acceleration(model.gravity)
     for i in range(nb):
-        inertia = body_inertia(model, data, cid, i, origin)
+        inertia = body_inertia(cid, model, data, i, origin)
         v = data.body_twist[cid, i]
         bias = wp.spatial_cross_dual(v, inertia * v) - data.body_fext[cid, i]
         if data.added_mass_on[cid] != 0:
@@ -262,9 +262,9 @@ def eval_aba(cid: int, model: ModelArrays, tau: wp.array2d(dtype=f64), data: Dat
             rot = data.body_rot[cid, i]
             r = data.body_pos[cid, i] + wp.quat_rotate(rot, model.body_anchor_child[i]) - origin
             tau_w = wp.quat_rotate(rot, vec3(tau[cid, ds], tau[cid, ds + 1], tau[cid, ds + 2]))
-            ia, pa = ball_articulate(ia, pa, r, tau_w, data, cid, ds)
+            ia, pa = ball_articulate(cid, ia, pa, r, tau_w, data, ds)
         else:
-            ia, pa = axes_articulate(ia, pa, tau, data, cid, ds, joint_dof_count(jt))
+            ia, pa = axes_articulate(cid, ia, pa, tau, data, ds, joint_dof_count(jt))
         # I^A_p += I^a ;  p^A_p += I^a c + U D^-1 u
         p = model.body_parent[i]
         data.body_art_inertia[cid, p] = data.body_art_inertia[cid, p] + ia

@@ -24,7 +24,7 @@ def limit_torques(
     stiffness: wp.float64, damping: wp.float64, tau: wp.array2d(dtype=wp.float64),
 ):  # fmt: skip
     cid = wp.tid()
-    joint_limit_forces(jtype, q, qd, cid, 0, 0, axis0, axis1, lower, upper, stiffness, damping, tau)
+    joint_limit_forces(cid, jtype, q, qd, 0, 0, axis0, axis1, lower, upper, stiffness, damping, tau)
 
 
 def kernel_torques(jtype, q, qd, damping=D, lower=LOWER, upper=UPPER):

@@ -21,7 +21,7 @@ RHO, G = 1000.0, 9.81
 f64 = wp.float64
 
 
-def _sphere_model(radius, density, position=(0.0, 0.0, 0.0)):
+def sphere_model(radius, density, position=(0.0, 0.0, 0.0)):
     mass = density * 4.0 / 3.0 * math.pi * radius**3
     sphere = ShapeConfig(type="sphere", center=(0.0, 0.0, 0.0), radius=radius)
     return single_body(sphere, mass, [0.4 * mass * radius**2] * 3, position=position)
@@ -45,7 +45,7 @@ def test_sphere_cap_volume_and_centroid(d):
 
 def test_sphere_buoyancy_through_api():
     # liquid_wrench on one sphere, for 20 levels: rho g V_cap, and no torque about the CoM
-    m = _sphere_model(0.1, 500.0, position=(0.0, 1.0, 0.0))
+    m = sphere_model(0.1, 500.0, position=(0.0, 1.0, 0.0))
     levels = np.linspace(0.9, 1.1, 20)
     q = np.tile(m.q_rest, (20, 1))
     _, _, bf, bt = ww.liquid_wrench(m, q, np.zeros((20, 6)), levels, RHO, 1.0)
@@ -149,7 +149,7 @@ def test_rotating_rod_drag_torque():
 def test_floating_sphere_rests_at_archimedes_depth():
     # density 700: floats with 70 % of its volume below the surface
     r, rho_b, level = 0.1, 700.0, 1.0
-    m = _sphere_model(r, rho_b, position=(0.0, level + 0.03, 0.0))
+    m = sphere_model(r, rho_b, position=(0.0, level + 0.03, 0.0))
     res = ww.simulate(m, m.q_rest, steps=40000, liquid=LiquidSchedule.make(level=level), record_every=100)
     y = res.frames_q[-50:, 0, 1].mean()  # last 2.5 s
     depths = np.linspace(0, 2 * r, 200001)
@@ -161,7 +161,7 @@ def test_floating_sphere_rests_at_archimedes_depth():
 def test_sinking_sphere_terminal_velocity():
     # (m - rho V) g = 1/2 rho v^2 C_d mu pi r^2
     r, rho_b = 0.1, 2000.0
-    m = _sphere_model(r, rho_b, position=(0.0, 50.0, 0.0))
+    m = sphere_model(r, rho_b, position=(0.0, 50.0, 0.0))
     res = ww.simulate(m, m.q_rest, steps=16000, liquid=LiquidSchedule.make(level=100.0), record_every=2000)
     vol = 4 / 3 * np.pi * r**3
     v_term = math.sqrt(2 * (rho_b - RHO) * vol * G / (RHO * 1.0 * 1.0 * np.pi * r * r))
@@ -172,7 +172,7 @@ def test_sinking_sphere_terminal_velocity():
 def test_level_ramp_moves_a_floating_sphere():
     # the schedule is interpolated in the kernel: a floating sphere rises with a level ramp
     r = 0.1
-    m = _sphere_model(r, 500.0, position=(0.0, 0.5, 0.0))
+    m = sphere_model(r, 500.0, position=(0.0, 0.5, 0.0))
     ramp = LiquidSchedule.make(level=((0.0, 0.5), (8.0, 1.5)))
     res = ww.simulate(m, m.q_rest, steps=24000, liquid=ramp, record_every=2000)
     t, y = res.frames_time, res.frames_q[:, 0, 1]

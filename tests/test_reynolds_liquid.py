@@ -13,7 +13,7 @@ import warp as wp
 import warpwalk as ww
 from conftest import ShapeConfig, run_cli, single_body, standing_pose
 from test_balls import one_ball
-from test_liquid import _sphere_model
+from test_liquid import sphere_model
 from warpwalk.balls import BallThrows
 from warpwalk.kernels import step as K
 from warpwalk.kernels.drag import cylinder_drag_coefficient, drag_coefficient, sphere_drag_coefficient
@@ -86,7 +86,7 @@ def test_drag_coefficients_at_hand_computed_points():
 def test_stokes_drag_on_a_slow_sphere(direction):
     # Re = rho v D / eta = 0.02: F = 3 pi eta D v (the element sum of 1/2 rho v^2 A_n 24/Re is exactly that)
     r, eta, rho, v = 0.1, 10.0, 1000.0, 1e-3
-    m = _sphere_model(r, 1000.0, position=(0.0, 5.0, 0.0))
+    m = sphere_model(r, 1000.0, position=(0.0, 5.0, 0.0))
     qd = np.zeros(6)
     qd[:3] = v * np.asarray(direction)
     df, dt, _, _ = ww.liquid_wrench(m, m.q_rest, qd, 10.0, rho, eta, drag_model="reynolds")
@@ -142,7 +142,7 @@ def test_sphere_released_in_glycerol(rho_b):
     # a(0) = g (rho_b - rho) / (rho_b + rho / 2) (added mass 1/2 rho V, implicit in ABA: a sphere 8x lighter
     # than the liquid is stable at dt 5e-4), then the terminal speed of the C_d(Re) balance
     r = 0.1
-    m = _sphere_model(r, rho_b, position=(0.0, 40.0, 0.0))
+    m = sphere_model(r, rho_b, position=(0.0, 40.0, 0.0))
     liquid = LiquidSchedule.make("reynolds", level=100.0, **GLYCEROL)
     rho = GLYCEROL["density"]
     dt = m.timestep

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from .envelope import Cell, matrices
-from .plots import DPI, _save
+from .plots import DPI, save_figure
 
 PANEL = (5.0, 4.0)  # inches per liquid panel: 500 x 400 px
 COLUMNS = 3
@@ -82,5 +82,5 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
     fig.colorbar(image, ax=axes[:n].tolist(), label=f"|speed error| over the last {window:g} s [%]", extend="both")
     fig.suptitle(f"{title}: |speed error| and max stance slip per cell\nX: fell (limit: % of the time a torque asked "
                  "for exceeds its limit); red frame: misses the target")  # fmt: skip
-    _save(fig, path)
+    save_figure(fig, path)
     return d

@@ -46,7 +46,7 @@ def check_png_path(path) -> Path:
     return path
 
 
-def _save(fig: Figure, path) -> None:
+def save_figure(fig: Figure, path) -> None:
     """Write ``fig`` to ``path`` as a PNG, atomically; UserError on a bad path."""
     path = check_png_path(path)
     FigureCanvasAgg(fig)  # the Agg canvas: no pyplot, no GUI backend
@@ -226,7 +226,7 @@ def plot_walk(model: Model, result: WalkResult, path, candidate: int = 0, delta_
     xlabel = f"time [s] (figures drawn {STICK_SPACING:g} m apart, each centred on its pelvis; its z [m] above it)"
     fell = "" if math.isnan(d["fall_time"]) else f", fell at {d['fall_time']:.2f} s"
     _label(ax, f"Sagittal filmstrip (body CoMs; blue: liquid surface{fell})", xlabel, "y [m]")
-    _save(fig, path)
+    save_figure(fig, path)
     return d
 
 
@@ -450,5 +450,5 @@ def plot_sweep(sweep_dir, path=None) -> dict:
         ax.set_visible(False)
     handles = [Line2D([], [], color=color[r], marker="o", label=r) for r in d["runs"]]
     fig.legend(handles=handles, loc="outside upper center", ncol=min(len(handles), 4), fontsize=9, title="runs")
-    _save(fig, Path(sweep_dir) / "plots.png" if path is None else path)
+    save_figure(fig, Path(sweep_dir) / "plots.png" if path is None else path)
     return d
