@@ -136,15 +136,17 @@ def heading_of(q: quat) -> quat:
 
 
 @wp.func
-def pd_torque(rot_child: quat, q_current: quat, q_target: quat, w_rel: vec3, w_rel_target: vec3, kp: f64, kd: f64) -> vec3:
-    """PD torque on the child [N m, world]: kp * (rotation from current to target) + kd (w_target - w).
+def pd_torque(
+    rot_child: quat, q_current: quat, q_target: quat, omega_rel: vec3, omega_rel_target: vec3, kp: f64, kd: f64
+) -> vec3:  # fmt: skip
+    """PD torque on the child [N m, world] (SPEC 6.3): kp (rotation from current to target) + kd (omega_target - omega).
 
     q_current, q_target: child orientation in the target frame; the error
     rotation q_current^-1 q_target is in the child frame, mapped to world by
-    ``rot_child``. w_rel, w_rel_target: relative angular velocity to the frame, world.
+    ``rot_child``. omega_rel, omega_rel_target: angular velocity relative to the frame [rad/s], world.
     """
     err = quat_rotvec(wp.quat_inverse(q_current) * q_target)
-    return kp * wp.quat_rotate(rot_child, err) + kd * (w_rel_target - w_rel)
+    return kp * wp.quat_rotate(rot_child, err) + kd * (omega_rel_target - omega_rel)
 
 
 @wp.func
