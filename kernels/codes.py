@@ -52,6 +52,9 @@ class Reverse(IntEnum):
     RIGHT = 2
 
 
+JOINT_NQ = {JointType.FREE: 7, JointType.BALL: 4, JointType.HINGE: 1, JointType.UNIVERSAL: 2}  # qpos coordinates
+JOINT_NV = {JointType.FREE: 6, JointType.BALL: 3, JointType.HINGE: 1, JointType.UNIVERSAL: 2}  # qvel DOFs
+
 JOINT_FREE = wp.constant(int(JointType.FREE))
 JOINT_BALL = wp.constant(int(JointType.BALL))
 JOINT_HINGE = wp.constant(int(JointType.HINGE))
@@ -67,6 +70,10 @@ FRAME_PARENT = wp.constant(int(Frame.PARENT))
 FRAME_CHARACTER = wp.constant(int(Frame.CHARACTER))
 REVERSE_LEFT = wp.constant(int(Reverse.LEFT))
 REVERSE_RIGHT = wp.constant(int(Reverse.RIGHT))
+FREE_DOFS = wp.constant(JOINT_NV[JointType.FREE])
+BALL_DOFS = wp.constant(JOINT_NV[JointType.BALL])
+HINGE_DOFS = wp.constant(JOINT_NV[JointType.HINGE])
+UNIVERSAL_DOFS = wp.constant(JOINT_NV[JointType.UNIVERSAL])
 
 
 def by_name(codes: type[IntEnum]) -> dict[str, int]:

@@ -16,7 +16,7 @@ world at the rest pose, so the rest relative orientation is the identity.
 
 import warp as wp
 
-from .codes import JOINT_BALL, JOINT_FREE, JOINT_HINGE, JOINT_UNIVERSAL
+from .codes import BALL_DOFS, FREE_DOFS, HINGE_DOFS, JOINT_BALL, JOINT_FREE, JOINT_HINGE, JOINT_UNIVERSAL, UNIVERSAL_DOFS
 from .spatial import HALF, ONE, PI, ZERO, f64, mat33, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
@@ -27,12 +27,12 @@ wp.set_module_options({"enable_backward": False})
 def joint_dof_count(jtype: int) -> int:
     """Number of velocity DOFs of a joint type."""
     if jtype == JOINT_FREE:
-        return 6
+        return FREE_DOFS
     if jtype == JOINT_BALL:
-        return 3
+        return BALL_DOFS
     if jtype == JOINT_UNIVERSAL:
-        return 2
-    return 1
+        return UNIVERSAL_DOFS
+    return HINGE_DOFS
 
 
 @wp.func

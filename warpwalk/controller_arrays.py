@@ -24,7 +24,7 @@ from .errors import UserError
 from .kernels.codes import Reverse
 from .kernels.walk_types import NUM_ROLES, ControllerArrays
 from .model import Model, arr
-from .runtime import DEVICE, copy_struct
+from .runtime import DEVICE, copy_struct, make_struct
 
 NO_FEEDBACK = FeedbackConfig((0.0, 0.0, 0.0), 0.0, 0.0)
 SWING_AXIS = (1.0, 0.0, 0.0)  # placeholder axis of the swing-foot curves (they drive no joint)
@@ -132,39 +132,52 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
         phase[c, : len(knots)] = [p for p, _ in knots]
         value[c, : len(knots)] = [v for _, v in knots]
         phase[c, len(knots) :] = 1.0 + np.arange(1, MAX_KNOTS - len(knots) + 1)  # unused padding, increasing
-    a = ControllerArrays()
-    a.role_body = wp.array(role_body, dtype=wp.int32, device=DEVICE)
-    a.role_frame = arr(role_frame, int)
-    a.body_kp, a.body_kd, a.body_scale = arr(kp, wp.float64), arr(kd, wp.float64), arr(scale, wp.vec3d)
-    a.comp_role = arr([c[0] for c in comps], int)
-    a.comp_axis = arr([c[1] for c in comps], wp.vec3d)
-    a.comp_reverse = arr([c[2] for c in comps], int)
-    a.comp_fb_axis = arr([c[3].axis for c in comps], wp.vec3d)
-    a.comp_fb_gain_d = arr([c[3].cd for c in comps], wp.float64)
-    a.comp_fb_gain_v = arr([c[3].cv for c in comps], wp.float64)
-    a.comp_knots = arr(count, int)
-    a.knot_phase = wp.array(phase[None], dtype=wp.float64, device=DEVICE)
-    a.knot_value = wp.array(value[None], dtype=wp.float64, device=DEVICE)
-    a.swing_height_comp, a.swing_sagittal_comp, a.swing_coronal_comp = nc - 3, nc - 2, nc - 1
-    _combiner_arrays(a, cfg, names, phase, value, count)
     params = np.array([get(cfg) for _, get in PARAMS], dtype=np.float64)
-    a.params = wp.array(params[None], dtype=wp.float64, device=DEVICE)
-    a.transition_phase, a.transition_force = cfg.transition_phase, cfg.transition_force
     ip, sh, lr = cfg.ipm, cfg.stance_hip, cfg.learning
-    a.step_limit, a.leg_length = ip.step_limit, ip.leg_length
-    a.stance_hip_max_velocity, a.ik_velocity_limit = sh.max_velocity, sh.ik_velocity_limit
-    a.fall_height, a.fall_tilt_cos = cfg.fall.pelvis_height, float(np.cos(cfg.fall.torso_tilt))
-    a.delta_max = lr.delta_max
-    a.curve_threshold, a.curve_threshold_start, a.curve_reset_steps = lr.threshold, lr.threshold_start, lr.reset_after
-    a.learn, a.manual_swing = int(lr.enabled), int(cfg.swing.manual)
-    a.warmup = cfg.warmup
+    a = make_struct(
+        ControllerArrays,
+        role_body=wp.array(role_body, dtype=wp.int32, device=DEVICE),
+        role_frame=arr(role_frame, int),
+        body_kp=arr(kp, wp.float64),
+        body_kd=arr(kd, wp.float64),
+        body_scale=arr(scale, wp.vec3d),
+        comp_role=arr([c[0] for c in comps], int),
+        comp_axis=arr([c[1] for c in comps], wp.vec3d),
+        comp_reverse=arr([c[2] for c in comps], int),
+        comp_fb_axis=arr([c[3].axis for c in comps], wp.vec3d),
+        comp_fb_gain_d=arr([c[3].cd for c in comps], wp.float64),
+        comp_fb_gain_v=arr([c[3].cv for c in comps], wp.float64),
+        comp_knots=arr(count, int),
+        knot_phase=wp.array(phase[None], dtype=wp.float64, device=DEVICE),
+        knot_value=wp.array(value[None], dtype=wp.float64, device=DEVICE),
+        swing_height_comp=nc - 3,
+        swing_sagittal_comp=nc - 2,
+        swing_coronal_comp=nc - 1,
+        params=wp.array(params[None], dtype=wp.float64, device=DEVICE),
+        **_combiner_arrays(cfg, names, phase, value, count),
+        transition_phase=cfg.transition_phase,
+        transition_force=cfg.transition_force,
+        step_limit=ip.step_limit,
+        leg_length=ip.leg_length,
+        stance_hip_max_velocity=sh.max_velocity,
+        ik_velocity_limit=sh.ik_velocity_limit,
+        fall_height=cfg.fall.pelvis_height,
+        fall_tilt_cos=float(np.cos(cfg.fall.torso_tilt)),
+        delta_max=lr.delta_max,
+        curve_threshold=lr.threshold,
+        curve_threshold_start=lr.threshold_start,
+        curve_reset_steps=lr.reset_after,
+        learn=int(lr.enabled),
+        manual_swing=int(cfg.swing.manual),
+        warmup=cfg.warmup,
+    )
     return Controller(
         config=cfg, arrays=a, curve_names=names, knot_phase=phase, knot_value=value, knot_count=count, params=params
     )
 
 
-def _combiner_arrays(a: ControllerArrays, cfg: ControllerConfig, names, phase, value, count) -> None:
-    """State-combiner arrays: every variant's knots (the base's where a variant is silent)."""
+def _combiner_arrays(cfg: ControllerConfig, names, phase, value, count) -> dict:
+    """State-combiner fields of ControllerArrays: every variant's knots (the base's where a variant is silent)."""
     speeds = sorted({v.speed for v in cfg.variant}) or [0.0]
     levels = sorted({v.level for v in cfg.variant}) or [0.0]
     vv = np.repeat(value[None], len(speeds) * len(levels), 0)
@@ -177,16 +190,21 @@ def _combiner_arrays(a: ControllerArrays, cfg: ControllerConfig, names, phase, v
             if len(knots) != count[c]:
                 raise UserError(f"controller {cfg.name!r}: variant curve {curve!r} needs {count[c]} knot values")
             vv[k, c, : count[c]] = knots
-    a.variant_count = len(cfg.variant)
-    a.variant_speeds, a.variant_levels = arr(speeds, wp.float64), arr(levels, wp.float64)
-    a.variant_phase = wp.array(np.repeat(phase[None], len(vv), 0), dtype=wp.float64, device=DEVICE)
-    a.variant_value = wp.array(vv, dtype=wp.float64, device=DEVICE)
-    a.back_level_slope, a.back_level_intercept = cfg.combiner.back_level_slope, cfg.combiner.back_level_intercept
-    a.back_comp = names.index("pelvis_torso.x") if "pelvis_torso.x" in names else -1
+    back = names.index("pelvis_torso.x") if "pelvis_torso.x" in names else -1
     basis = np.zeros((1, *value.shape))
-    if a.back_comp >= 0:
-        basis[0, a.back_comp, count[a.back_comp] - 1] = 1.0  # the key the level rule sets (SPEC 6.11)
-    a.back_basis = wp.array(basis, dtype=wp.float64, device=DEVICE)
+    if back >= 0:
+        basis[0, back, count[back] - 1] = 1.0  # the key the level rule sets (SPEC 6.11)
+    return dict(
+        variant_count=len(cfg.variant),
+        variant_speeds=arr(speeds, wp.float64),
+        variant_levels=arr(levels, wp.float64),
+        variant_phase=wp.array(np.repeat(phase[None], len(vv), 0), dtype=wp.float64, device=DEVICE),
+        variant_value=wp.array(vv, dtype=wp.float64, device=DEVICE),
+        back_level_slope=cfg.combiner.back_level_slope,
+        back_level_intercept=cfg.combiner.back_level_intercept,
+        back_comp=back,
+        back_basis=wp.array(basis, dtype=wp.float64, device=DEVICE),
+    )
 
 
 def load_controller(model: Model, path: str | Path | None = None) -> Controller:

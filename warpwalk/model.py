@@ -16,14 +16,15 @@ import numpy as np
 import warp as wp
 
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
+from .kernels import codes
 from .kernels.codes import Correlation, JointType, ShapeType, by_name
 from .kernels.types import ModelArrays, SurfaceElement
 from .runtime import DEVICE, make_struct
 from .surface import box_voxel_grid, shape_elements, shape_volume
 
 JOINT_TYPES = by_name(JointType)
-JOINT_NQ = {"free": 7, "ball": 4, "hinge": 1, "universal": 2}  # qpos coordinates per joint type
-JOINT_NV = {"free": 6, "ball": 3, "hinge": 1, "universal": 2}  # qvel DOFs per joint type
+JOINT_NQ = {t.name.lower(): n for t, n in codes.JOINT_NQ.items()}  # qpos coordinates per joint type name
+JOINT_NV = {t.name.lower(): n for t, n in codes.JOINT_NV.items()}  # qvel DOFs per joint type name
 
 
 @dataclass
