@@ -10,13 +10,7 @@ from warpwalk.kernels.swing import leg_ik
 from warpwalk.kernels.torques import add_gravity_compensation, add_virtual_force, apply_stance_hip_rule, joint_torques_to_tau
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
-from warpwalk.kernels.walk_types import (
-    CommandArrays,
-    ControllerArrays,
-    ControllerDataArrays,
-    ControllerStateArrays,
-    MetricArrays,
-)
+from warpwalk.kernels.walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
 from warpwalk.kernels.walker import Walker, make_walker, set_stance
 
 wp.set_module_options({"enable_backward": False})
@@ -52,16 +46,9 @@ def probe_controller_curve(
 
 @wp.kernel
 def probe_leg_ik(
-    model: ModelArrays,
-    thigh: int,
-    shank: int,
-    foot: int,
-    hip: wp.array(dtype=vec3),
-    target: wp.array(dtype=vec3),
-    normal: wp.array(dtype=vec3),
-    rot_out: wp.array(dtype=quat),
-    angle_out: wp.array(dtype=f64),
-):
+    model: ModelArrays, thigh: int, shank: int, foot: int, hip: wp.array(dtype=vec3), target: wp.array(dtype=vec3),
+    normal: wp.array(dtype=vec3), rot_out: wp.array(dtype=quat), angle_out: wp.array(dtype=f64),
+):  # fmt: skip
     """leg_ik for each (hip, target, normal) triple: world thigh orientation and knee angle."""
     i = wp.tid()
     r, a = leg_ik(model, thigh, shank, foot, hip[i], target[i], normal[i])
@@ -71,21 +58,10 @@ def probe_leg_ik(
 
 @wp.kernel
 def probe_stage(
-    model: ModelArrays,
-    liquid: LiquidArrays,
-    balls: BallArrays,
-    ctrl: ControllerArrays,
-    cmd: CommandArrays,
-    cs: ControllerStateArrays,
-    cdata: ControllerDataArrays,
-    state: StateArrays,
-    data: DataArrays,
-    stage: int,
-    stance: int,
-    force: vec3,
-    hip_out: wp.array(dtype=vec3),
-    cid_offset: int,
-):
+    model: ModelArrays, liquid: LiquidArrays, balls: BallArrays, ctrl: ControllerArrays, cmd: CommandArrays,
+    cs: ControllerStateArrays, cdata: ControllerDataArrays, state: StateArrays, data: DataArrays, stage: int, stance: int,
+    force: vec3, hip_out: wp.array(dtype=vec3), cid_offset: int,
+):  # fmt: skip
     """One controller stage on the current state with the given stance, joint torques -> data.tau.
 
     STAGE_GRAVITY: gravity compensation alone; STAGE_VIRTUAL_FORCE: ``force`` mapped by the
