@@ -5,6 +5,8 @@ from enum import IntEnum
 
 import warp as wp
 
+wp.set_module_options({"enable_backward": False})
+
 
 class JointType(IntEnum):
     """Joint of a body to its parent (ModelArrays.body_jtype)."""
