@@ -13,6 +13,10 @@ from .spatial import HALF, ONE, ZERO, f64, quat, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
 
+MIN_GRAVITY_FRACTION = wp.constant(f64(0.2))  # apparent gravity floor, as a fraction of g
+LEG_REACH = wp.constant(f64(0.993))  # farthest IK ankle target, as a fraction of the leg's full length
+KNEE_MIN_BEND = wp.constant(f64(1.0e-6))  # nearest IK ankle target beyond |r1 - r2| [m]
+
 
 @wp.func
 def hermite(s: f64, v0: f64, v1: f64, m0: f64, m1: f64, h: f64) -> f64:
@@ -106,7 +110,7 @@ def drag_at_command(drag: f64, vd: f64, mean: f64) -> f64:
 def apparent_gravity(g: f64, lift: f64, mass: f64) -> f64:
     """Gravity felt by a body of ``mass`` [kg] with buoyancy ``lift`` [N]: g - lift / mass [m/s^2], floored
     at 0.2 g so the IPM formula stays defined when the character (nearly) floats."""
-    return wp.max(g - lift / mass, f64(0.2) * g)
+    return wp.max(g - lift / mass, MIN_GRAVITY_FRACTION * g)
 
 
 @wp.func
@@ -132,15 +136,17 @@ def heading_of(q: quat) -> quat:
 
 
 @wp.func
-def pd_torque(rot_child: quat, q_current: quat, q_target: quat, w_rel: vec3, w_rel_target: vec3, kp: f64, kd: f64) -> vec3:
-    """PD torque on the child [N m, world]: kp * (rotation from current to target) + kd (w_target - w).
+def pd_torque(
+    rot_child: quat, q_current: quat, q_target: quat, omega_rel: vec3, omega_rel_target: vec3, kp: f64, kd: f64
+) -> vec3:  # fmt: skip
+    """PD torque on the child [N m, world] (SPEC 6.3): kp (rotation from current to target) + kd (omega_target - omega).
 
     q_current, q_target: child orientation in the target frame; the error
     rotation q_current^-1 q_target is in the child frame, mapped to world by
-    ``rot_child``. w_rel, w_rel_target: relative angular velocity to the frame, world.
+    ``rot_child``. omega_rel, omega_rel_target: angular velocity relative to the frame [rad/s], world.
     """
     err = quat_rotvec(wp.quat_inverse(q_current) * q_target)
-    return kp * wp.quat_rotate(rot_child, err) + kd * (w_rel_target - w_rel)
+    return kp * wp.quat_rotate(rot_child, err) + kd * (omega_rel_target - omega_rel)
 
 
 @wp.func
@@ -154,13 +160,13 @@ def scale_torque(torque: vec3, rot_child: quat, scale: vec3) -> vec3:
 def two_link_knee(hip: vec3, target: vec3, normal: vec3, r1: f64, r2: f64):
     """Knee position and reachable ankle target of a two-link leg (thigh r1, shank r2 [m]) from the
     hip toward an ankle target, the leg in the plane whose normal is ``normal`` (knee axis), the
-    knee on the side of d x n. Targets beyond 0.993 (r1 + r2) (or nearer than |r1 - r2|) are
+    knee on the side of d x n. Targets beyond LEG_REACH (r1 + r2) (or nearer than |r1 - r2|) are
     moved along the hip-target line to that distance.
     """
     line = target - hip
     dist = wp.length(line)
     d1 = line / dist
-    r = wp.clamp(dist, wp.abs(r1 - r2) + f64(1.0e-6), f64(0.993) * (r1 + r2))
+    r = wp.clamp(dist, wp.abs(r1 - r2) + KNEE_MIN_BEND, LEG_REACH * (r1 + r2))
     a = (r1 * r1 - r2 * r2 + r * r) / (f64(2.0) * r)
     h = wp.sqrt(wp.max(r1 * r1 - a * a, ZERO))
     n = wp.normalize(normal - wp.dot(normal, d1) * d1)

@@ -16,30 +16,27 @@ world at the rest pose, so the rest relative orientation is the identity.
 
 import warp as wp
 
+from .codes import BALL_DOFS, FREE_DOFS, HINGE_DOFS, JOINT_BALL, JOINT_FREE, JOINT_HINGE, JOINT_UNIVERSAL, UNIVERSAL_DOFS
 from .spatial import HALF, ONE, PI, ZERO, f64, mat33, quat, quat_from_wxyz, quat_integrate, quat_rotvec, vec3
 
 wp.set_module_options({"enable_backward": False})
 
-JOINT_FREE = wp.constant(0)
-JOINT_BALL = wp.constant(1)
-JOINT_HINGE = wp.constant(2)
-JOINT_UNIVERSAL = wp.constant(3)
 
 
 @wp.func
 def joint_dof_count(jtype: int) -> int:
     """Number of velocity DOFs of a joint type."""
     if jtype == JOINT_FREE:
-        return 6
+        return FREE_DOFS
     if jtype == JOINT_BALL:
-        return 3
+        return BALL_DOFS
     if jtype == JOINT_UNIVERSAL:
-        return 2
-    return 1
+        return UNIVERSAL_DOFS
+    return HINGE_DOFS
 
 
 @wp.func
-def joint_rotation(jtype: int, q: wp.array2d(dtype=f64), cid: int, qs: int, axis0: vec3, axis1: vec3) -> quat:
+def joint_rotation(cid: int, jtype: int, q: wp.array2d(dtype=f64), qs: int, axis0: vec3, axis1: vec3) -> quat:
     """Orientation of the child relative to the parent (FREE: the root's world orientation)."""
     if jtype == JOINT_FREE:
         return wp.normalize(quat_from_wxyz(q[cid, qs + 3], q[cid, qs + 4], q[cid, qs + 5], q[cid, qs + 6]))
@@ -65,7 +62,7 @@ def joint_dof_axis(jtype: int, k: int, rot_parent: quat, rot_child: mat33, axis0
 
 @wp.func
 def joint_integrate(
-    jtype: int, q: wp.array2d(dtype=f64), qd: wp.array2d(dtype=f64), cid: int, qs: int, ds: int, dt: f64
+    cid: int, jtype: int, q: wp.array2d(dtype=f64), qd: wp.array2d(dtype=f64), qs: int, ds: int, dt: f64
 ):
     """Advance one joint's coordinates by dt [s] with its (already updated) velocities.
 
@@ -143,10 +140,10 @@ def soft_limit_torque(x: f64, rate: f64, lower: f64, upper: f64, stiffness: f64,
 
 @wp.func
 def joint_limit_forces(
+    cid: int,
     jtype: int,
     q: wp.array2d(dtype=f64),
     qd: wp.array2d(dtype=f64),
-    cid: int,
     qs: int,
     ds: int,
     axis0: vec3,
@@ -206,37 +203,37 @@ def joint_limit_forces(
 
 @wp.func
 def joint_pd_forces(
+    cid: int,
     jtype: int,
     q: wp.array2d(dtype=f64),
     qd: wp.array2d(dtype=f64),
     q_target: wp.array2d(dtype=f64),
-    cid: int,
-    tid: int,
+    target_row: int,
     qs: int,
     ds: int,
     dof_kp: wp.array2d(dtype=f64),
     dof_kd: wp.array2d(dtype=f64),
-    pid: int,
+    gain_row: int,
     tau: wp.array2d(dtype=f64),
 ):
     """Add joint-space PD torques tau = kp (q_target - q) - kd qd (BALL: rotation-vector error
-    in the child frame). ``tid``/``pid`` index the per-candidate target and gain rows. FREE: none.
+    in the child frame). ``target_row`` / ``gain_row`` index the per-candidate target and gain rows. FREE: none.
     A joint whose gains are all zero is skipped."""
     n = joint_dof_count(jtype)
     if jtype == JOINT_FREE:
         return
     gains = ZERO
     for k in range(n):
-        gains = gains + wp.abs(dof_kp[pid, ds + k]) + wp.abs(dof_kd[pid, ds + k])
+        gains = gains + wp.abs(dof_kp[gain_row, ds + k]) + wp.abs(dof_kd[gain_row, ds + k])
     if gains == ZERO:
         return
     if jtype == JOINT_BALL:
         r = quat_from_wxyz(q[cid, qs], q[cid, qs + 1], q[cid, qs + 2], q[cid, qs + 3])
-        rt = quat_from_wxyz(q_target[tid, qs], q_target[tid, qs + 1], q_target[tid, qs + 2], q_target[tid, qs + 3])
+        rt = quat_from_wxyz(q_target[target_row, qs], q_target[target_row, qs + 1], q_target[target_row, qs + 2], q_target[target_row, qs + 3])
         e = quat_rotvec(wp.quat_inverse(r) * rt)
         for k in range(3):
-            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * e[k] - dof_kd[pid, ds + k] * qd[cid, ds + k]
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[gain_row, ds + k] * e[k] - dof_kd[gain_row, ds + k] * qd[cid, ds + k]
     else:
         for k in range(n):
-            err = q_target[tid, qs + k] - q[cid, qs + k]
-            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[pid, ds + k] * err - dof_kd[pid, ds + k] * qd[cid, ds + k]
+            err = q_target[target_row, qs + k] - q[cid, qs + k]
+            tau[cid, ds + k] = tau[cid, ds + k] + dof_kp[gain_row, ds + k] * err - dof_kd[gain_row, ds + k] * qd[cid, ds + k]

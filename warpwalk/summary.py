@@ -10,12 +10,11 @@ import numpy as np
 from . import __version__
 from .provenance import warp_version
 from .replay import ParamsFile
+from .speed_window import last_window, window_speeds
 
 CONVERGED = 0.01  # relative speed error over the last seconds for "converged"
 CONVERGED_WINDOW = 5.0  # s
 MIN_CONVERGED_SPAN = 0.5  # of CONVERGED_WINDOW: at least this much of it walked for "converged"
-TIME_ROUNDING = 1e-9  # s: sample times within this of the window start count as in it
-SPEED_FLOOR = 1e-9  # m/s: the relative speed error of a desired speed of 0 is over this
 
 
 def usd_metadata(summary: dict, controller, params: ParamsFile | None) -> dict:
@@ -37,15 +36,9 @@ def walk_summary(res, liquid, balls, duration: float, wall: float, candidate: in
     """The documented JSON object of one walk: ``candidate`` of ``res``, walked in ``liquid`` with ``balls``."""
     c = candidate
     m = {k: v[c] for k, v in res.metrics.items() if np.ndim(v) == 1}
-    s = res.series
-    t = s["time"]
-    k0 = int(np.searchsorted(t, t[-1] - CONVERGED_WINDOW - TIME_ROUNDING))
-    span = float(s["window_time"][-1, c] - s["window_time"][k0, c])  # 0: fallen (or failed) before the end window
-    end_error = None
-    if span > 0:
-        end_speed = (s["distance"][-1, c] - s["distance"][k0, c]) / span
-        end_desired = (s["desired_distance"][-1, c] - s["desired_distance"][k0, c]) / span
-        end_error = float(abs(end_speed - end_desired) / max(abs(end_desired), SPEED_FLOOR))
+    distance, desired, spans = last_window(res.series, CONVERGED_WINDOW)
+    span = float(spans[c])  # 0: fallen (or failed) before the end window
+    end_error = float(window_speeds(distance[c], desired[c], span)["speed_error"]) if span > 0 else None
     sim = float(m["sim_seconds"])
     return {
         "fell": bool(m["fell"]),

@@ -98,7 +98,7 @@ def run_walk_command(args) -> dict:
     if args.plot:
         check_png_path(args.plot)
     model = load_character(args.character)
-    require_frame_rate(args.fps, model.timestep)
+    require_frame_rate(args.fps, model.timestep, "--fps")
     limits.require_walk(1, duration, args.fps if (args.usd or args.plot) else None, max(args.balls, 0), "--duration")
     walker = walk_controller(model, args.config, params)
     controller = walker.controller
