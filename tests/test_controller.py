@@ -14,7 +14,6 @@ from warpwalk.controller import PARAM_NAMES
 from warpwalk.controller_arrays import load_controller
 from warpwalk.dynamics import quat_rotate
 from support import controller_probe as P
-from support.walk_stepper import WalkStepper
 from warpwalk.kernels.controller import (
     apparent_gravity,
     combiner_weights,
