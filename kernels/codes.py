@@ -54,6 +54,18 @@ class Reverse(IntEnum):
     RIGHT = 2
 
 
+class ProfilePart(IntEnum):
+    """Part of a walk step that the profiling kernel repeats (kernels/profile.py)."""
+
+    KINEMATICS = 0
+    CONTACTS = 1
+    LIQUID = 2
+    CONTROLLER = 3
+    ABA = 4
+    INTEGRATION = 5
+    METRICS = 6
+
+
 JOINT_NQ = {JointType.FREE: 7, JointType.BALL: 4, JointType.HINGE: 1, JointType.UNIVERSAL: 2}  # qpos coordinates
 JOINT_NV = {JointType.FREE: 6, JointType.BALL: 3, JointType.HINGE: 1, JointType.UNIVERSAL: 2}  # qvel DOFs
 
@@ -72,6 +84,12 @@ FRAME_PARENT = wp.constant(int(Frame.PARENT))
 FRAME_CHARACTER = wp.constant(int(Frame.CHARACTER))
 REVERSE_LEFT = wp.constant(int(Reverse.LEFT))
 REVERSE_RIGHT = wp.constant(int(Reverse.RIGHT))
+PART_KINEMATICS = wp.constant(int(ProfilePart.KINEMATICS))
+PART_CONTACTS = wp.constant(int(ProfilePart.CONTACTS))
+PART_LIQUID = wp.constant(int(ProfilePart.LIQUID))
+PART_CONTROLLER = wp.constant(int(ProfilePart.CONTROLLER))
+PART_ABA = wp.constant(int(ProfilePart.ABA))
+PART_INTEGRATION = wp.constant(int(ProfilePart.INTEGRATION))
 FREE_DOFS = wp.constant(JOINT_NV[JointType.FREE])
 BALL_DOFS = wp.constant(JOINT_NV[JointType.BALL])
 HINGE_DOFS = wp.constant(JOINT_NV[JointType.HINGE])

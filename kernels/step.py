@@ -50,10 +50,10 @@ def begin_step(
 
 
 @wp.func
-def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays):
-    """Clamp the actuator torques in data.tau, add joint limits, run ABA and integrate.
+def eval_joint_dynamics(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays) -> bool:
+    """Clamp the actuator torques in data.tau, add joint limits and run ABA into data.qdd.
 
-    A non-finite torque or acceleration flags the candidate failed and leaves its state untouched.
+    Returns whether the torques and accelerations are finite.
     """
     nv = state.qd.shape[1]
     finite = bool(True)
@@ -73,15 +73,30 @@ def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArra
     for k in range(nv):
         if not wp.isfinite(data.qdd[cid, k]):
             finite = False
-    if not finite:
-        state.failed[cid] = 1
-        return
+    return finite
+
+
+@wp.func
+def integrate_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays):
+    """Semi-implicit Euler by dt = model.timestep [s]: qd += dt data.qdd, then q and the time from qd."""
     dt = model.timestep
-    for k in range(nv):
+    for k in range(state.qd.shape[1]):
         state.qd[cid, k] = state.qd[cid, k] + dt * data.qdd[cid, k]
     for i in range(model.body_parent.shape[0]):
         joint_integrate(cid, model.body_jtype[i], state.q, state.qd, model.body_q_start[i], model.body_qd_start[i], dt)
     state.time[cid] = state.time[cid] + dt
+
+
+@wp.func
+def finish_step(cid: int, model: ModelArrays, state: StateArrays, data: DataArrays):
+    """Clamp the actuator torques in data.tau, add joint limits, run ABA and integrate.
+
+    A non-finite torque or acceleration flags the candidate failed and leaves its state untouched.
+    """
+    if not eval_joint_dynamics(cid, model, state, data):
+        state.failed[cid] = 1
+        return
+    integrate_step(cid, model, state, data)
 
 
 @wp.kernel

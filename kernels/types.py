@@ -151,7 +151,8 @@ class LiquidArrays:
 
 @wp.struct
 class BallArrays:
-    """Thrown balls (kernels/balls.py); rows are per candidate or one shared row."""
+    """Thrown balls (kernels/balls.py); candidate cid reads row cid % rows (one row per candidate, one shared
+    row, or a repeating period of rows)."""
 
     ball_launch_time: wp.array2d(dtype=f64)  # [s] (1|N, nballs)
     ball_launch_offset: wp.array2d(dtype=vec3)  # start position from the pelvis, character frame [m] (1|N, nballs)

@@ -1,14 +1,22 @@
-"""``warpwalk bench`` runs end to end on tiny batches and reports every figure (no timing assertions)."""
+"""``warpwalk bench`` runs end to end on tiny batches and reports every figure, its profile, the CPU's
+vector extensions and a warning on a shared machine (no timing assertions)."""
 
 import json
+import math
+import os
+import platform
+from pathlib import Path
 
 import pytest
 
-from support.cli import run_cli
-from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, run_bench
-from warpwalk.commands.bench import format_table
+from support.cli import run_cli, run_main
+from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, WATER, load_warning, run_bench
+from warpwalk.commands.bench import format_profile, format_table
+from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
-from warpwalk.provenance import warp_version
+from warpwalk.model import load_character
+from warpwalk.profile import PARTS, run_profile
+from warpwalk.provenance import cpu_vector_extensions, warp_version
 
 
 def test_bench_reports_every_scenario():
@@ -43,3 +51,45 @@ def test_bench_cli_json_without_mujoco():
 def test_bench_rejects_bad_arguments(kwargs):
     with pytest.raises(UserError):
         run_bench(**{"candidates": (1,), "duration": 0.001, "mujoco": False, "min_work": 0, **kwargs})
+
+
+def test_profile_costs_every_part():
+    model = load_character()
+    p = run_profile(model, load_controller(model), WATER["seed"], 8, walk_seconds=0.05, reps=20, threads=2)
+    assert list(p["parts"]) == list(PARTS) and p["candidates"] == 8 and p["fallen"] == p["failed"] == 0
+    for cost in [*p["parts"].values(), p["sum_of_parts"], p["full_step"]]:
+        assert all(math.isfinite(cost[k]) and cost[k] > 0 for k in ("cpu_us", "wall_us")), cost
+    assert 0.3 < p["sum_over_full"] < 3  # a sane factor: the parts are most of a step, launch overheads aside
+    text = "\n".join(format_profile(p))
+    assert all(name in text for name in PARTS) and "full step" in text
+
+
+def test_bench_names_the_cpu_vector_extensions():
+    r = run_bench(candidates=(1,), duration=0.001, mujoco=False, min_work=0)
+    assert r["cpu_vector_extensions"] == cpu_vector_extensions() and r["profile"] is None
+    if platform.machine() in ("x86_64", "AMD64") and Path("/proc/cpuinfo").exists():
+        assert "sse2" in r["cpu_vector_extensions"]
+    assert "vector extensions: " + " ".join(r["cpu_vector_extensions"]) in format_table(r)
+
+
+@pytest.mark.parametrize("load, cpus, threads, warned", [(0.4, 2, 2, False), (0.6, 2, 2, True), (1.4, 2, 1, False),
+                                                         (1.6, 2, 1, True), (12.0, 16, 2, False)])  # fmt: skip
+def test_load_warning_rule(load, cpus, threads, warned):
+    assert (load_warning(load, cpus, threads) is not None) == warned
+
+
+def test_bench_warns_of_a_shared_machine_and_profiles(monkeypatch, capsys):
+    monkeypatch.setattr(os, "getloadavg", lambda: (9.0, 9.0, 9.0))
+    code, out, err = run_main(capsys, "bench", "--candidates", "1", "--duration", "0.001", "--threads", "2",
+                              "--no-mujoco", "--profile", "4", "--json")  # fmt: skip
+    assert code == 0, err
+    assert "warpwalk bench: warning: load average 9.00" in err
+    r = json.loads(out)
+    assert r["load_warning"] in err and list(r["profile"]["parts"]) == list(PARTS)
+
+
+def test_bench_quiet_on_an_idle_machine(monkeypatch, capsys):
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    code, out, err = run_main(capsys, "bench", "--candidates", "1", "--duration", "0.001", "--no-mujoco")
+    assert code == 0 and "warning" not in err, err
+    assert "profile:" not in out and "vector extensions:" in out

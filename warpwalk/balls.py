@@ -16,6 +16,7 @@ import warp as wp
 from .errors import InputError
 from .kernels.types import BallArrays
 from .runtime import DEVICE, make_struct
+from .schedule import distinct
 
 TORSO_ABOVE_PELVIS = 0.45  # m
 G = 9.81
@@ -71,23 +72,25 @@ class BallThrows:
 def ball_arrays(throws: list[BallThrows], walk_speeds: list[float]) -> BallArrays:
     """Kernel arrays: one row per candidate (throws and walk speeds repeat to the longer list)."""
     n = max(len(throws), len(walk_speeds))
-    rows = [throws[i % len(throws)].launches(walk_speeds[i % len(walk_speeds)]) for i in range(n)]
+    unique, index = distinct([(throws[i % len(throws)], walk_speeds[i % len(walk_speeds)]) for i in range(n)])
+    rows = [t.launches(v) for t, v in unique]
     k = max(len(r[0]) for r in rows)
 
     def pad(x, fill):
         return np.concatenate([x, np.full((k - len(x), *x.shape[1:]), fill)]) if len(x) < k else x
 
-    th = [throws[i % len(throws)] for i in range(n)]
+    def per_row(column, fill, dtype):
+        return wp.array(np.stack([pad(r[column], fill) for r in rows])[index], dtype=dtype, device=DEVICE)
 
-    def per_row(key):
-        return wp.array([getattr(t, key) for t in th], dtype=wp.float64, device=DEVICE)
+    def per_throw(key):
+        return wp.array(np.array([getattr(t, key) for t, _ in unique])[index], dtype=wp.float64, device=DEVICE)
 
     return make_struct(
         BallArrays,
-        ball_launch_time=wp.array(np.stack([pad(r[0], np.inf) for r in rows]), dtype=wp.float64, device=DEVICE),
-        ball_launch_offset=wp.array(np.stack([pad(r[1], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE),
-        ball_launch_velocity=wp.array(np.stack([pad(r[2], 0.0) for r in rows]), dtype=wp.vec3d, device=DEVICE),
-        **{f"ball_{key}": per_row(key) for key in ("radius", "mass", "friction", "stiffness", "damping")},
+        ball_launch_time=per_row(0, np.inf, wp.float64),
+        ball_launch_offset=per_row(1, 0.0, wp.vec3d),
+        ball_launch_velocity=per_row(2, 0.0, wp.vec3d),
+        **{f"ball_{key}": per_throw(key) for key in ("radius", "mass", "friction", "stiffness", "damping")},
     )
 
 

@@ -18,6 +18,11 @@ simulated seconds per wall second of one candidate; ratios are warpwalk over MuJ
 threads at equal N (passive over MuJoCo without fluid; liquid and walk over MuJoCo with fluid). Warm-up (kernel
 loading, compiling on a first run) and each call's set-up (initial state, allocation: the
 same call with 0 steps) are timed apart and not included.
+
+``profile`` adds the per-part cost of a walk step (warpwalk/profile.py) in the same water. Every
+result names the CPU and its vector extensions, and carries ``load_warning`` (else null) when the
+1-minute load average before the run exceeds the cores the bench leaves idle (CPUs - threads) by
+more than LOAD_MARGIN: another job shares the cores, and the figures are low and noisy.
 """
 
 from __future__ import annotations
@@ -34,7 +39,8 @@ from .launch import default_threads
 from .liquid import LiquidSchedule, check_drag_model
 from .model import Model, load_character
 from .poses import standing_pose
-from .provenance import measured_on
+from .profile import run_profile
+from .provenance import cpu_vector_extensions, measured_on
 from .simulate import simulate
 
 SCENARIOS = ("passive", "liquid", "walk")
@@ -47,6 +53,7 @@ MUJOCO_VARIANTS = (("nofluid", 2), ("nofluid", 1), ("fluid", 2), ("fluid", 1))
 MIN_WORK = 12_800  # candidate-steps at least per measurement (N >= 64 then run exactly ``duration``)
 DEFAULT_CANDIDATES = (1, 16, 64, 256, 1024, 4096)
 ROLLOUT_BUFFER_BYTES = 32e6  # MuJoCo rollout state output per chunk of steps, at most
+LOAD_MARGIN = 0.5  # load [runnable threads] above the idle cores that counts as another job on the bench's
 RATIO_BASE = {"passive": "mujoco_nofluid_2t", "liquid": "mujoco_fluid_2t", "walk": "mujoco_fluid_2t"}
 
 
@@ -146,15 +153,25 @@ def memory_per_candidate(model: Model, controller) -> dict[str, int]:
     return {"simulation": sim, "walk": sim + ctrl}
 
 
+def load_warning(load: float, cpu_count: int, threads: int) -> str | None:
+    """The warning that other jobs share the cores when the 1-minute load average ``load`` before the run
+    exceeds the cores that ``threads`` bench threads leave idle on ``cpu_count`` CPUs by LOAD_MARGIN; else None."""
+    if load <= max(cpu_count - threads, 0) + LOAD_MARGIN:
+        return None
+    return (f"load average {load:.2f} before the run on {cpu_count} CPUs with {threads} bench threads: "
+            "another job shares the cores; the figures are low and noisy")  # fmt: skip
+
+
 def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool = True,
               threads: int | None = None, repeat: int = 1, min_work: int = MIN_WORK,
-              drag_model: str = "seed") -> dict:  # fmt: skip
+              drag_model: str = "seed", profile: int | None = None) -> dict:  # fmt: skip
     """Measure every scenario for each batch size (see the module docstring); returns a JSON-ready dict.
 
     ``duration``: simulated seconds per measurement [s], run longer where N * steps < ``min_work``
     candidate-steps; ``threads``: warpwalk launch threads (default: $WARPWALK_THREADS or the CPU count);
     ``repeat``: each figure is the best of that many runs (on a machine shared with other jobs);
-    ``drag_model``: the water's (liquid and walk scenarios), ``seed`` or ``reynolds``.
+    ``drag_model``: the water's (liquid and walk scenarios), ``seed`` or ``reynolds``; ``profile``: that
+    many candidates for the per-part profile (none without).
     """
     if not candidates or min(candidates) < 1:
         raise UserError(f"bench: candidates must be >= 1, got {list(candidates)}")
@@ -164,7 +181,10 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
         raise UserError(f"bench: threads must be >= 1, got {threads}")
     if repeat < 1:
         raise UserError(f"bench: repeat must be >= 1, got {repeat}")
+    if profile is not None and profile < 1:
+        raise UserError(f"bench: profile candidates must be >= 1, got {profile}")
     check_drag_model(drag_model, "bench: drag model")
+    load0 = os.getloadavg()
     t0 = time.perf_counter()
     model = load_character()
     ww = _Warpwalk(model, threads, WATER[drag_model])
@@ -180,7 +200,6 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
         for fluid, nthread in MUJOCO_VARIANTS:
             warmup[f"mujoco_{fluid}_{nthread}t"] = _timed(mj.run, fluid, nthread, 2, 2)
     dt = model.timestep
-    load0 = os.getloadavg()
     rows = []
     for n in candidates:
         steps = max(1, round(duration / dt), math.ceil(min_work / n))
@@ -197,6 +216,7 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
         for s in SCENARIOS:
             row[f"realtime_{s}"] = row[f"warpwalk_{s}"] / n * dt
         rows.append(row)
+    prof = None if profile is None else run_profile(model, ww.controller, ww.water, profile, threads=threads, repeat=repeat)
     return {
         "scenarios": {
             "passive": "Bip released standing, no torques, ground contact",
@@ -206,6 +226,7 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
         },
         "timestep_s": dt,
         "threads": threads or default_threads(),
+        "load_warning": load_warning(load0[0], os.cpu_count() or 1, threads or default_threads()),
         "repeat": repeat,
         "load_average_before": load0,
         "load_average_after": os.getloadavg(),
@@ -213,7 +234,9 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
         "model_load_s": load_time,
         "warmup_s": warmup,
         **measured_on(),
+        "cpu_vector_extensions": cpu_vector_extensions(),
         "memory_per_candidate_bytes": memory_per_candidate(model, ww.controller),
         "units": "candidate-steps per second (wall clock)",
         "rows": rows,
+        "profile": prof,
     }

@@ -24,7 +24,7 @@ from .errors import UserError
 from .kernels.codes import DragModel, by_name
 from .kernels.types import LiquidArrays
 from .runtime import DEVICE
-from .schedule import Knots, Schedule, schedule_arrays
+from .schedule import Knots, Schedule, distinct, schedule_arrays
 
 DEFAULT_DRAG_COEFFICIENT = 1.0  # cylinder in cross-flow at the Reynolds numbers of walking limbs (~1e4-1e5)
 DRAG_MODELS = by_name(DragModel)  # kernel codes (kernels/codes.py)
@@ -111,8 +111,9 @@ class LiquidSchedule(Schedule):
 def liquid_arrays(schedules: list[LiquidSchedule]) -> LiquidArrays:
     """Kernel arrays for one liquid schedule per candidate (or one shared)."""
     a = schedule_arrays(schedules, LiquidArrays)
-    a.drag_model = wp.array([DRAG_MODELS[s.drag_model] for s in schedules], dtype=wp.int32, device=DEVICE)
-    a.added_mass = wp.array([int(s.added_mass) for s in schedules], dtype=wp.int32, device=DEVICE)
+    unique, index = distinct(schedules)
+    a.drag_model = wp.array(np.array([DRAG_MODELS[s.drag_model] for s in unique], np.int32)[index], dtype=wp.int32, device=DEVICE)
+    a.added_mass = wp.array(np.array([int(s.added_mass) for s in unique], np.int32)[index], dtype=wp.int32, device=DEVICE)
     return a
 
 

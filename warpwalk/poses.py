@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .dynamics import forward_kinematics
@@ -29,14 +31,28 @@ def contact_points_world(model: Model, q: np.ndarray) -> np.ndarray:
     return p
 
 
+_standing: dict[tuple[int, float], tuple[weakref.ref, np.ndarray]] = {}  # (id(model), clearance): (model, pose)
+
+
 def standing_pose(model: Model, clearance: float = 0.0) -> np.ndarray:
-    """Upright pose with the arms down and the CoM above the middle of the feet.
+    """Upright pose with the arms down and the CoM above the middle of the feet (a new array).
 
     The arms hang by 1.5 rad shoulder rotations; the whole body leans about the
     ankles so the CoM is over the centre of the soles; the lowest contact
     point is ``clearance`` [m] above the ground. Needs a character with
-    lUpperArm/rUpperArm/lFoot/rFoot bodies (the Bip).
+    lUpperArm/rUpperArm/lFoot/rFoot bodies (the Bip). Computed once per model object and
+    clearance (a bisection of some 80 kinematics launches), taking its geometry and masses as fixed.
     """
+    key = (id(model), clearance)
+    hit = _standing.get(key)
+    if hit is None or hit[0]() is not model:
+        forget = weakref.ref(model, lambda _: _standing.pop(key, None))
+        _standing[key] = hit = (forget, _standing_pose(model, clearance))
+    return hit[1].copy()
+
+
+def _standing_pose(model: Model, clearance: float) -> np.ndarray:
+    """standing_pose's bisection."""
     q = model.q_rest.copy()
     qs = model.body_q_start.numpy()
 

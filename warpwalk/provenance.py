@@ -26,6 +26,23 @@ def cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
+VECTOR_FLAG_PREFIXES = ("sse", "ssse", "avx", "fma", "f16c", "amx", "asimd", "sve", "neon")  # SIMD families
+
+
+def cpu_vector_extensions() -> list[str]:
+    """The CPU's vector (SIMD) extensions as /proc/cpuinfo names them (x86 ``flags``: sse2, avx2, fma,
+    avx512f, ...; ARM ``Features``: asimd, sve, ...), in its order; empty where there is no /proc/cpuinfo."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() in ("flags", "Features"):
+                    return [x for x in value.split() if x.startswith(VECTOR_FLAG_PREFIXES)]
+    except OSError:
+        pass
+    return []
+
+
 def measured_on() -> dict:
     """JSON-ready versions (warpwalk, warp-lang) and CPU (model, logical core count) of this run."""
     from . import __version__

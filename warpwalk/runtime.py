@@ -55,6 +55,13 @@ def copy_struct(cls, s):
     """A shallow copy of struct ``s`` of type ``cls`` (the same arrays, its own scalars)."""
     return make_struct(cls, **{name: getattr(s, name) for name in cls.vars})
 
+
+def clone_struct(cls, s):
+    """A deep copy of struct ``s`` of type ``cls``: its own copies of the arrays, its own scalars."""
+    return make_struct(cls, **{name: wp.clone(v) if isinstance(v, wp.array) else v
+                               for name, v in ((name, getattr(s, name)) for name in cls.vars)})  # fmt: skip
+
+
 _ready: set[int] = set()
 _lock = threading.Lock()
 

@@ -83,15 +83,43 @@ class Schedule:
         return any(len({v for _, v in k}) > 1 for k in self.parts())
 
 
+def distinct(items: list) -> tuple[list, np.ndarray]:
+    """The distinct ``items`` (hashable; equal ones, by ==, once) in first-seen order, and for each item its
+    index among them (len(items),): a batch's per-candidate lists repeat a few values, often one object."""
+    first: dict = {}
+    by_id: dict[int, int] = {}  # hashes each object once
+    index = np.empty(len(items), dtype=np.intp)
+    for i, x in enumerate(items):
+        k = by_id.get(id(x))
+        if k is None:
+            k = by_id[id(x)] = first.setdefault(x, len(first))
+        index[i] = k
+    return list(first), index
+
+
+def values_at(schedules: list[Schedule], t, n: int) -> np.ndarray:
+    """The four quantities of n candidates at times ``t`` [s] (scalar or (n,)), (n, 4); candidate i
+    follows schedules[i % len]."""
+    unique, index = distinct(schedules)
+    rows = index[np.arange(n) % len(schedules)]
+    t = np.broadcast_to(np.asarray(t, dtype=np.float64), (n,))
+    out = np.empty((n, 4))
+    for k, s in enumerate(unique):
+        mine = rows == k
+        out[mine] = s.at(t[mine])
+    return out
+
+
 def schedule_arrays(schedules: list[Schedule], struct_cls):
     """Kernel struct (knot_time (R, K), knot_value (R, K) vec4) of one schedule per row, knots padded
     to a common count by repeating the last values past the last knot."""
-    times = [s.knot_times() for s in schedules]
+    unique, index = distinct(schedules)
+    times = [s.knot_times() for s in unique]
     k = max(len(t) for t in times)
-    kt = np.empty((len(schedules), k))
-    kv = np.empty((len(schedules), k, 4))
-    for r, (s, t) in enumerate(zip(schedules, times)):
+    kt = np.empty((len(unique), k))
+    kv = np.empty((len(unique), k, 4))
+    for r, (s, t) in enumerate(zip(unique, times)):
         kt[r] = np.r_[t, t[-1] + 1.0 + np.arange(k - len(t))]
         kv[r] = s.at(kt[r])
-    return make_struct(struct_cls, knot_time=wp.array(kt, dtype=wp.float64, device=DEVICE),
-                       knot_value=wp.array(kv, dtype=wp.vec4d, device=DEVICE))  # fmt: skip
+    return make_struct(struct_cls, knot_time=wp.array(kt[index], dtype=wp.float64, device=DEVICE),
+                       knot_value=wp.array(kv[index], dtype=wp.vec4d, device=DEVICE))  # fmt: skip

@@ -3,13 +3,15 @@ joint-space Control of N candidates (kernel structs in kernels/types.py)."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import warp as wp
 
 from .errors import UserError
 from .kernels.types import DataArrays, JointControlArrays, StateArrays
 from .model import Model
-from .runtime import DEVICE, make_struct, zeros
+from .runtime import DEVICE, clone_struct, make_struct, zeros
 
 BALL_PARKED = 1.0e6  # m: every coordinate of a ball before its launch (far from everything)
 
@@ -48,6 +50,12 @@ class State:
             ball_rot=wp.array(np.tile([0.0, 0.0, 0.0, 1.0], (n, nballs, 1)), dtype=wp.quatd, device=DEVICE),
             ball_omega=zeros((n, nballs), wp.vec3d),
         )
+
+    def copy(self) -> State:
+        """A State with its own copies of the arrays."""
+        new = copy.copy(self)
+        new.arrays = clone_struct(StateArrays, self.arrays)
+        return new
 
     @property
     def q(self) -> np.ndarray:

@@ -7,6 +7,7 @@ and, if asked, recordings at a frame rate for USD export and plots.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple
 
@@ -25,7 +26,7 @@ from .model import Model
 from .poses import standing_pose
 from .recording import Recording, record_frames
 from .runtime import prepare
-from .schedule import Knots, Schedule
+from .schedule import Knots, Schedule, values_at
 from .speed_window import last_window, window_speeds
 from .walk_buffers import WalkBuffers, center_of_mass, joint_anchor
 
@@ -50,13 +51,12 @@ def initial_state(model: Model, ctrl: Controller, commands: list[CommandSchedule
     fk = forward_kinematics(model, q)
     ankle = joint_anchor(model, fk, ctrl.arrays.role_body.numpy()[ROLE_STANCE_ANKLE, 0])[0]
     r = center_of_mass(model, fk)[0] - ankle
+    v = np.zeros((n, 3))
+    v[:, 0] = LATERAL_SPEED + values_at(commands, 0.0, n)[:, 1]
+    omega = np.cross(r, v) / (r @ r)
     qd = np.zeros((n, model.nv))
-    for i in range(n):
-        c = commands[i % len(commands)].at(0.0)
-        v = np.array([LATERAL_SPEED + c[1], 0.0, 0.0])
-        omega = np.cross(r, v) / (r @ r)
-        qd[i, 0:3] = np.cross(omega, q[0:3] - ankle)
-        qd[i, 3:6] = quat_rotate(q[3:7] * np.array([1, -1, -1, -1]), omega)  # body frame
+    qd[:, 0:3] = np.cross(omega, q[0:3] - ankle)
+    qd[:, 3:6] = quat_rotate(q[3:7] * np.array([1, -1, -1, -1]), omega)  # body frame
     return np.tile(q, (n, 1)), qd
 
 
@@ -89,6 +89,28 @@ def load_walk_kernels() -> None:
     prepare(K.simulate_walk)
 
 
+def _batch_size(commands: list, liquids: list, throws: list, knot_values, params) -> int:
+    """N: the longest list or the most rows of knot values and parameters."""
+    return max(len(commands), len(liquids), len(throws), *(1 if x is None else x.shape[0] for x in (knot_values, params)))
+
+
+def walk_buffers(model: Model, controller: Controller, commands: list[CommandSchedule], liquids: list[LiquidSchedule],
+                 throws: list[BallThrows], knot_values: np.ndarray | None = None, params: np.ndarray | None = None,
+                 warmup: float | None = None, manual_swing: bool | None = None) -> WalkBuffers:  # fmt: skip
+    """The buffers of N walks at their start, N and the arguments as in ``run_walks`` (lists repeat)."""
+    n = _batch_size(commands, liquids, throws, knot_values, params)
+    ctrl = controller.candidates(knot_values, params)
+    if warmup is not None:
+        ctrl.warmup = warmup
+    if manual_swing is not None:
+        ctrl.manual_swing = int(manual_swing)
+    q0, qd0 = initial_state(model, controller, commands, n)
+    period = min(math.lcm(len(commands), len(throws)), n)  # candidate i has ball row i % period
+    first = np.array([t.first for t in throws])[np.arange(period) % len(throws)]  # first throw of each row [s]
+    ball_rows = ball_arrays(throws, list(values_at(commands, first, period)[:, 0]))  # speeds then [m/s]
+    return WalkBuffers.create(model, controller, ctrl, commands, liquids, ball_rows, q0, qd0)
+
+
 def run_walks(
     model: Model,
     controller: Controller,
@@ -119,20 +141,11 @@ def run_walks(
     if window is not None and not 0 < window < np.inf:
         raise UserError(f"window: must be a positive number of seconds, got {window}")
     cmds, liqs, throws = _as_list(commands), _as_list(liquid), _as_list(balls)
-    rows = [1 if x is None else x.shape[0] for x in (knot_values, params)]
-    n = max(len(cmds), len(liqs), len(throws), *rows)
+    n = _batch_size(cmds, liqs, throws, knot_values, params)
     if not 0 <= duration < np.inf:
         raise UserError(f"duration: must be a finite number of seconds >= 0, got {duration}")
     limits.require_walk(n, duration, fps, max(t.count for t in throws), "walk")
-    each = [(cmds[i % len(cmds)], liqs[i % len(liqs)], throws[i % len(throws)]) for i in range(n)]
-    ctrl = controller.candidates(knot_values, params)
-    if warmup is not None:
-        ctrl.warmup = warmup
-    if manual_swing is not None:
-        ctrl.manual_swing = int(manual_swing)
-    q0, qd0 = initial_state(model, controller, cmds, n)
-    ball_rows = ball_arrays([t for _, _, t in each], [c.at(t.first)[0] for c, _, t in each])
-    buf = WalkBuffers.create(model, controller, ctrl, cmds, liqs, ball_rows, q0, qd0)
+    buf = walk_buffers(model, controller, cmds, liqs, throws, knot_values, params, warmup, manual_swing)
     dt = model.timestep
     total = int(round(duration / dt))
     samples = set(range(0, total, max(1, int(round(SAMPLE / dt))))) | {total}
@@ -153,6 +166,7 @@ def run_walks(
     if window is not None:
         result.metrics.update(window_speeds(*last_window(result.series, window)))
     if fps:
+        each = [(cmds[i % len(cmds)], liqs[i % len(liqs)], throws[i % len(throws)]) for i in range(n)]
         result.recordings = _recordings(model, recorded, fps, each)
         result.frames = {k: np.array([getattr(r, k) for r in recorded]) for k in WalkFrame._fields if k != "balls"}
     return result

@@ -4,6 +4,7 @@ assembles the argument list of ``kernels/walk.py simulate_walk``."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,8 +26,8 @@ from .kernels.walk_types import (
 from .launch import launch
 from .liquid import liquid_arrays
 from .model import Model
-from .runtime import DEVICE, make_struct, zeros
-from .schedule import schedule_arrays
+from .runtime import DEVICE, clone_struct, make_struct, zeros
+from .schedule import distinct, schedule_arrays, values_at
 from .state import State, make_data
 
 
@@ -47,13 +48,14 @@ def make_controller_state(model: Model, controller, state: State, commands: list
     (right) ankle's offset from the COM in the character frame, velocity curves at the commands (``commands``:
     CommandSchedule per candidate, repeating)."""
     n = state.n
-    fk = forward_kinematics(model, state.q)
+    _, pose_of = distinct([row.tobytes() for row in state.q])  # the candidates start from a few poses
+    fk = forward_kinematics(model, state.q[np.unique(pose_of, return_index=True)[1]])  # one row per pose
     ankle = joint_anchor(model, fk, controller.arrays.role_body.numpy()[ROLE_SWING_ANKLE, 0])
     heading = 2 * np.arctan2(state.q[:, 5], state.q[:, 3])  # at the start the root is only turned about y
-    off = ankle - center_of_mass(model, fk)
+    off = (ankle - center_of_mass(model, fk))[pose_of]
     start = np.stack([np.cos(heading) * off[:, 0] - np.sin(heading) * off[:, 2], off[:, 1],
                       np.sin(heading) * off[:, 0] + np.cos(heading) * off[:, 2]], -1)  # fmt: skip
-    vc = np.array([(commands[i % len(commands)].at(0.0))[1] for i in range(n)])
+    vc = values_at(commands, 0.0, n)[:, 1]
     return make_struct(
         ControllerStateArrays,
         stance=zeros(n, wp.int32),
@@ -113,7 +115,7 @@ class WalkBuffers:
     """Everything ``simulate_walk`` reads and writes for N candidates, in its argument order."""
 
     model: Model
-    liquid: LiquidArrays  # inputs, rows 1|N
+    liquid: LiquidArrays  # inputs, row cid % rows for candidate cid
     balls: BallArrays
     ctrl: ControllerArrays
     commands: CommandArrays
@@ -144,6 +146,13 @@ class WalkBuffers:
         """simulate_walk's arguments before ``nsteps`` and ``cid_offset``."""
         return [self.model.arrays, self.liquid, self.balls, self.ctrl, self.commands, self.cs, self.cdata,
                 self.state.arrays, self.data, self.metrics]  # fmt: skip
+
+    def copy(self) -> WalkBuffers:
+        """Buffers with their own copies of everything ``simulate_walk`` writes (the inputs are shared)."""
+        return dataclasses.replace(
+            self, cs=clone_struct(ControllerStateArrays, self.cs), cdata=clone_struct(ControllerDataArrays, self.cdata),
+            state=self.state.copy(), data=clone_struct(DataArrays, self.data), metrics=clone_struct(MetricArrays, self.metrics),
+        )  # fmt: skip
 
     def advance(self, steps: int, threads: int | None = None) -> None:
         """Walk every candidate ``steps`` physics steps (one launch split over ``threads``)."""

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..jsonout import dumps
+from .bench import PROFILE_CANDIDATES
 from .options import options_named
 
 
@@ -141,10 +142,16 @@ def _cmd_bench(args) -> int:
     from ..bench import run_bench
     from .bench import format_table
     from ..limits import require_walk
+    from ..profile import WALK_SECONDS
 
     require_walk(max(args.candidates), args.duration, what="--candidates")
+    if args.profile is not None:
+        require_walk(args.profile, WALK_SECONDS, what="--profile")
     result = run_bench(candidates=args.candidates, duration=args.duration, mujoco=not args.no_mujoco,
-                       threads=args.threads, repeat=args.repeat, drag_model=args.drag_model)  # fmt: skip
+                       threads=args.threads, repeat=args.repeat, drag_model=args.drag_model,
+                       profile=args.profile)  # fmt: skip
+    if result["load_warning"]:
+        print(f"warpwalk bench: warning: {result['load_warning']}", file=sys.stderr)
     print(dumps(result, indent=2) if args.json else format_table(result))
     return 0
 
@@ -318,6 +325,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="report the best of K runs of every measurement (default: 1)")  # fmt: skip
     b.add_argument("--drag-model", default="seed", metavar="seed|reynolds",
                    help="the water's drag model in the liquid and walk scenarios (default: seed)")  # fmt: skip
+    b.add_argument("--profile", type=int, nargs="?", const=PROFILE_CANDIDATES, metavar="N",
+                   help="also the cost of each part of a walk step (kinematics, contacts, liquid, controller, ABA, "
+                   f"integration, metrics) [us per candidate-step] for N walks of the walk scenario (default "
+                   f"{PROFILE_CANDIDATES}) after a short walk (see warpwalk/profile.py)")  # fmt: skip
     b.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
     b.add_argument("--json", action="store_true", help="print the raw figures as JSON")
     b.set_defaults(func=_cmd_bench)
