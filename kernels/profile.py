@@ -40,20 +40,10 @@ wp.set_module_options({"enable_backward": False})
 
 @wp.kernel
 def profile_part(
-    model: ModelArrays,
-    liquid: LiquidArrays,
-    balls: BallArrays,
-    ctrl: ControllerArrays,
-    cmd: CommandArrays,
-    cs: ControllerStateArrays,
-    cdata: ControllerDataArrays,
-    state: StateArrays,
-    data: DataArrays,
-    metrics: MetricArrays,
-    part: int,
-    reps: int,
-    cid_offset: int,
-):
+    model: ModelArrays, liquid: LiquidArrays, balls: BallArrays, ctrl: ControllerArrays, cmd: CommandArrays,
+    cs: ControllerStateArrays, cdata: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays,
+    part: int, reps: int, cid_offset: int,
+):  # fmt: skip
     """Repeat ``part`` (a codes.ProfilePart) ``reps`` times for each candidate (arguments as simulate_walk's)."""
     cid = wp.tid() + cid_offset
     row = cid % liquid.knot_time.shape[0]

@@ -1,10 +1,18 @@
-"""Batching: candidates are independent, deterministic, and a failing one is contained."""
+"""Batching: candidates are independent, deterministic, and a failing one is contained; a batch's set-up
+works from the distinct values of its per-candidate lists."""
 
 import numpy as np
+import pytest
 
 import warpwalk as ww
 from support.bodies import hold_gains
+from support.cli import no_simulation
+from warpwalk import poses
+from warpwalk.balls import BallThrows
+from warpwalk.liquid import NO_LIQUID
 from warpwalk.poses import standing_pose
+from warpwalk.schedule import distinct, values_at
+from warpwalk.walk import CommandSchedule, walk_buffers
 
 
 def _batch(model, n, rng):
@@ -63,3 +71,37 @@ def test_torques_are_clamped_to_actuator_limits(model):
     a = ww.simulate(model, q, steps=50, tau=tau_big)
     b = ww.simulate(model, q, steps=50, tau=tau_lim)
     assert np.array_equal(a.q, b.q)
+
+
+def test_standing_pose_is_computed_once_per_model(monkeypatch):
+    """The bisection runs once per model object (and clearance); every caller gets its own array."""
+    model = ww.load_character()
+    first = standing_pose(model)
+    first[:] = 0.0
+    monkeypatch.setattr(poses, "forward_kinematics", no_simulation)
+    again = standing_pose(model)
+    assert again.any() and np.array_equal(again, standing_pose(model))
+    with pytest.raises(AssertionError):
+        standing_pose(ww.load_character())  # another model object: computed anew
+
+
+def test_schedule_values_per_candidate_from_the_distinct_schedules():
+    a, b = CommandSchedule.make(speed=0.3), CommandSchedule.make(speed=((0.0, 0.1), (2.0, 0.5)))
+    schedules = [a, b, CommandSchedule.make(speed=0.3)]
+    unique, index = distinct(schedules)
+    assert unique == [a, b] and index.tolist() == [0, 1, 0]
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    expected = np.array([schedules[i % 3].at(t[i]) for i in range(5)])
+    assert np.array_equal(values_at(schedules, t, 5), expected)
+
+
+def test_ball_rows_pair_each_candidates_throws_and_speed(model):
+    """Candidate i throws throws[i % 3]'s balls, led by commands[i % 2]'s speed at the first throw."""
+    commands = [CommandSchedule.make(speed=0.4), CommandSchedule.make(speed=((0.0, 0.2), (5.0, 0.9)))]
+    throws = [BallThrows(count=1, first=1.0), BallThrows(count=2, first=3.0, speed=4.0), BallThrows(count=1)]
+    buf = walk_buffers(model, ww.load_controller(model), commands, [NO_LIQUID], throws)
+    rows = buf.balls.ball_launch_velocity.shape[0]
+    for i in range(buf.n):
+        t = throws[i % 3]
+        _, _, vel = t.launches(commands[i % 2].at(t.first)[0])
+        assert np.array_equal(buf.balls.ball_launch_velocity.numpy()[i % rows, : t.count], vel)
