@@ -41,7 +41,7 @@ def _cost(buf: WalkBuffers, kernel, extra: list, reps: int, threads: int, repeat
         c, w = time.process_time(), time.perf_counter()
         launch(kernel, b.n, [*b.kernel_args(), *extra], threads=threads)
         cpu, wall = min(cpu, time.process_time() - c), min(wall, time.perf_counter() - w)
-    steps = b.n * reps
+    steps = buf.n * reps
     return {"cpu_us": 1e6 * cpu / steps, "wall_us": 1e6 * wall * threads / steps}
 
 
