@@ -12,7 +12,7 @@ from warpwalk.balls import BallThrows
 from warpwalk.liquid import NO_LIQUID
 from warpwalk.poses import standing_pose
 from warpwalk.schedule import distinct, values_at
-from warpwalk.walk import CommandSchedule, walk_buffers
+from warpwalk.walk import CommandSchedule, start_walks
 
 
 def _batch(model, n, rng):
@@ -99,7 +99,7 @@ def test_ball_rows_pair_each_candidates_throws_and_speed(model):
     """Candidate i throws throws[i % 3]'s balls, led by commands[i % 2]'s speed at the first throw."""
     commands = [CommandSchedule.make(speed=0.4), CommandSchedule.make(speed=((0.0, 0.2), (5.0, 0.9)))]
     throws = [BallThrows(count=1, first=1.0), BallThrows(count=2, first=3.0, speed=4.0), BallThrows(count=1)]
-    buf = walk_buffers(model, ww.load_controller(model), commands, [NO_LIQUID], throws)
+    buf = start_walks(model, ww.load_controller(model), commands, [NO_LIQUID], throws)
     rows = buf.balls.ball_launch_velocity.shape[0]
     for i in range(buf.n):
         t = throws[i % 3]

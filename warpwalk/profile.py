@@ -25,7 +25,7 @@ from .launch import default_threads, launch
 from .liquid import LiquidSchedule
 from .model import Model
 from .runtime import prepare
-from .walk import CommandSchedule, walk_buffers
+from .walk import CommandSchedule, start_walks
 from .walk_buffers import WalkBuffers
 
 PARTS = {p.name.lower(): p for p in ProfilePart}
@@ -58,7 +58,7 @@ def run_profile(model: Model, controller: Controller, liquid: LiquidSchedule, ca
         raise UserError(f"profile: candidates, reps and repeat must be >= 1 and the walk >= 0 s, got "
                         f"{candidates}, {reps}, {repeat}, {walk_seconds}")  # fmt: skip
     prepare(P.profile_part)
-    buf = walk_buffers(model, controller, [CommandSchedule()] * candidates, [liquid], [NO_BALLS])
+    buf = start_walks(model, controller, [CommandSchedule()] * candidates, [liquid], [NO_BALLS])
     steps = round(walk_seconds / model.timestep)
     buf.advance(steps, threads=threads)
     t = max(1, min(threads or default_threads(), candidates))

@@ -91,12 +91,13 @@ def load_walk_kernels() -> None:
 
 def _batch_size(commands: list, liquids: list, throws: list, knot_values, params) -> int:
     """N: the longest list or the most rows of knot values and parameters."""
-    return max(len(commands), len(liquids), len(throws), *(1 if x is None else x.shape[0] for x in (knot_values, params)))
+    rows = (1 if x is None else x.shape[0] for x in (knot_values, params))
+    return max(len(commands), len(liquids), len(throws), *rows)
 
 
-def walk_buffers(model: Model, controller: Controller, commands: list[CommandSchedule], liquids: list[LiquidSchedule],
-                 throws: list[BallThrows], knot_values: np.ndarray | None = None, params: np.ndarray | None = None,
-                 warmup: float | None = None, manual_swing: bool | None = None) -> WalkBuffers:  # fmt: skip
+def start_walks(model: Model, controller: Controller, commands: list[CommandSchedule], liquids: list[LiquidSchedule],
+                throws: list[BallThrows], knot_values: np.ndarray | None = None, params: np.ndarray | None = None,
+                warmup: float | None = None, manual_swing: bool | None = None) -> WalkBuffers:  # fmt: skip
     """The buffers of N walks at their start, N and the arguments as in ``run_walks`` (lists repeat)."""
     n = _batch_size(commands, liquids, throws, knot_values, params)
     ctrl = controller.candidates(knot_values, params)
@@ -145,7 +146,7 @@ def run_walks(
     if not 0 <= duration < np.inf:
         raise UserError(f"duration: must be a finite number of seconds >= 0, got {duration}")
     limits.require_walk(n, duration, fps, max(t.count for t in throws), "walk")
-    buf = walk_buffers(model, controller, cmds, liqs, throws, knot_values, params, warmup, manual_swing)
+    buf = start_walks(model, controller, cmds, liqs, throws, knot_values, params, warmup, manual_swing)
     dt = model.timestep
     total = int(round(duration / dt))
     samples = set(range(0, total, max(1, int(round(SAMPLE / dt))))) | {total}
