@@ -17,9 +17,10 @@ def axis_angle_quat(axis, angle: float) -> np.ndarray:
     return np.r_[np.cos(angle / 2), np.sin(angle / 2) * a]
 
 
-def contact_points_world(model: Model, q: np.ndarray) -> np.ndarray:
-    """Lowest points of every contact sphere, world frame [m], (N, ncp, 3)."""
-    fk = forward_kinematics(model, q)
+def contact_points_world(model: Model, q: np.ndarray, fk: dict | None = None) -> np.ndarray:
+    """Lowest points of every contact sphere, world frame [m], (N, ncp, 3); ``fk``: forward_kinematics(model, q)
+    when the caller has it."""
+    fk = forward_kinematics(model, q) if fk is None else fk
     cb = model.contact_body.numpy()
     w, x, y, z = np.moveaxis(fk["quat"][:, cb], -1, 0)
     c = model.contact_pos.numpy()
@@ -41,7 +42,7 @@ def standing_pose(model: Model, clearance: float = 0.0) -> np.ndarray:
     ankles so the CoM is over the centre of the soles; the lowest contact
     point is ``clearance`` [m] above the ground. Needs a character with
     lUpperArm/rUpperArm/lFoot/rFoot bodies (the Bip). Computed once per model object and
-    clearance (a bisection of some 80 kinematics launches), taking its geometry and masses as fixed.
+    clearance (a bisection of 41 kinematics launches), taking its geometry and masses as fixed.
     """
     key = (id(model), clearance)
     hit = _standing.get(key)
@@ -74,7 +75,7 @@ def _standing_pose(model: Model, clearance: float) -> np.ndarray:
             qq[qs[i]] = -lean
         fk = forward_kinematics(model, qq)
         com = (fk["pos"][0] * mass[:, None]).sum(0) / mass.sum()
-        pts = contact_points_world(model, qq)[0][sole]
+        pts = contact_points_world(model, qq, fk)[0][sole]
         return com[2] - 0.5 * (pts[:, 2].min() + pts[:, 2].max()), qq
 
     lo, hi = -0.3, 0.3
