@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from .dynamics import forward_kinematics
@@ -15,9 +17,10 @@ def axis_angle_quat(axis, angle: float) -> np.ndarray:
     return np.r_[np.cos(angle / 2), np.sin(angle / 2) * a]
 
 
-def contact_points_world(model: Model, q: np.ndarray) -> np.ndarray:
-    """Lowest points of every contact sphere, world frame [m], (N, ncp, 3)."""
-    fk = forward_kinematics(model, q)
+def contact_points_world(model: Model, q: np.ndarray, fk: dict | None = None) -> np.ndarray:
+    """Lowest points of every contact sphere, world frame [m], (N, ncp, 3); ``fk``: forward_kinematics(model, q)
+    when the caller has it."""
+    fk = forward_kinematics(model, q) if fk is None else fk
     cb = model.contact_body.numpy()
     w, x, y, z = np.moveaxis(fk["quat"][:, cb], -1, 0)
     c = model.contact_pos.numpy()
@@ -29,14 +32,28 @@ def contact_points_world(model: Model, q: np.ndarray) -> np.ndarray:
     return p
 
 
+_standing: dict[tuple[int, float], tuple[weakref.ref, np.ndarray]] = {}  # (id(model), clearance): (model, pose)
+
+
 def standing_pose(model: Model, clearance: float = 0.0) -> np.ndarray:
-    """Upright pose with the arms down and the CoM above the middle of the feet.
+    """Upright pose with the arms down and the CoM above the middle of the feet (a new array).
 
     The arms hang by 1.5 rad shoulder rotations; the whole body leans about the
     ankles so the CoM is over the centre of the soles; the lowest contact
     point is ``clearance`` [m] above the ground. Needs a character with
-    lUpperArm/rUpperArm/lFoot/rFoot bodies (the Bip).
+    lUpperArm/rUpperArm/lFoot/rFoot bodies (the Bip). Computed once per model object and
+    clearance (a bisection of 41 kinematics launches), taking its geometry and masses as fixed.
     """
+    key = (id(model), clearance)
+    hit = _standing.get(key)
+    if hit is None or hit[0]() is not model:
+        forget = weakref.ref(model, lambda _: _standing.pop(key, None))
+        _standing[key] = hit = (forget, _standing_pose(model, clearance))
+    return hit[1].copy()
+
+
+def _standing_pose(model: Model, clearance: float) -> np.ndarray:
+    """standing_pose's bisection."""
     q = model.q_rest.copy()
     qs = model.body_q_start.numpy()
 
@@ -58,7 +75,7 @@ def standing_pose(model: Model, clearance: float = 0.0) -> np.ndarray:
             qq[qs[i]] = -lean
         fk = forward_kinematics(model, qq)
         com = (fk["pos"][0] * mass[:, None]).sum(0) / mass.sum()
-        pts = contact_points_world(model, qq)[0][sole]
+        pts = contact_points_world(model, qq, fk)[0][sole]
         return com[2] - 0.5 * (pts[:, 2].min() + pts[:, 2].max()), qq
 
     lo, hi = -0.3, 0.3
