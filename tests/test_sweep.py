@@ -114,7 +114,7 @@ def test_bad_sweep_config_names_file_and_key(tmp_path, old, new, needle):
 def test_bad_seed_workers_or_objective_are_user_errors(tmp_path, toy_config):
     with pytest.raises(UserError, match="--seed"), options_named():
         run_sweep(toy_config, tmp_path / "a", seed=-1, progress=False)
-    with pytest.raises(UserError, match="--workers"):
+    with pytest.raises(UserError, match="--workers"), options_named():
         run_sweep(toy_config, tmp_path / "b", workers=0, progress=False)
     bad = write(tmp_path, TOY.replace('"sweep_toy:evaluate"', '"sweep_toy:evaluat"'), "bad.toml")
     with pytest.raises(UserError, match=r"bad.toml: problem.evaluate: 'sweep_toy:evaluat' is not a registered"):

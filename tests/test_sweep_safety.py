@@ -129,7 +129,7 @@ def test_a_dask_scheduler_without_workers_times_out(tmp_path, capsys):
                                   dashboard_address=None) as c:
         address = c.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
-        with pytest.raises(UserError, match=r"no Dask worker joined within 1 s"):
+        with pytest.raises(UserError, match=r"no Dask worker joined within 1 s"), options_named():
             DaskBackend(address, DaskOptions(worker_timeout=1.0))
         assert_one_line_error(capsys, "no Dask worker joined within 0.5 s", "optimize", "--sweep", write(tmp_path),
                               "--out", tmp_path / "out", "--scheduler", address, "--worker-timeout", "0.5")  # fmt: skip
@@ -146,7 +146,7 @@ def test_dask_security_settings_are_checked(address, tls, needle):
     pytest.importorskip("distributed", reason="needs the 'dask' extra")
     from warpwalk.workers import DaskBackend, DaskOptions
 
-    with pytest.raises(UserError, match=needle):
+    with pytest.raises(UserError, match=needle), options_named():
         DaskBackend(address, DaskOptions(**tls))
 
 

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
+from .errors import InputError, UserError
 
-DASK_MISSING = "--scheduler needs the 'dask' extra: pip install warpwalk[dask]"
+DASK_MISSING = "{scheduler} needs the 'dask' extra: pip install warpwalk[dask]"
 DASK_RETRIES = 2  # times a slice is resubmitted when its Dask worker is lost
 DASK_CONNECT_TIMEOUT_S = 30.0  # to reach the scheduler
 DASK_WORKER_TIMEOUT_S = 60.0  # default wait for a first worker (at the start, and whenever none is left)
@@ -147,18 +147,18 @@ class DaskOptions:
     def security(self, address: str):
         """The ``distributed.security.Security`` for ``address`` (None for plain tcp://); UserError if
         the TLS files and the address's protocol disagree or a file cannot be read."""
-        files = {"--tls-ca": self.tls_ca, "--tls-cert": self.tls_cert, "--tls-key": self.tls_key}
+        files = {"tls_ca": self.tls_ca, "tls_cert": self.tls_cert, "tls_key": self.tls_key}
         given = [k for k, v in files.items() if v]
         tls = address.startswith("tls://")
         if not given and not tls:
             return None
         if tls and len(given) < 3:
-            raise UserError(f"--scheduler {address}: tls:// needs --tls-ca, --tls-cert and --tls-key")
+            raise InputError("{scheduler} {address}: tls:// needs {tls_ca}, {tls_cert} and {tls_key}", address=address)
         if not tls:
-            raise UserError(f"{given[0]}: TLS files need a tls:// --scheduler address, got {address}")
-        for option, path in files.items():
+            raise InputError("{%s}: TLS files need a tls:// {scheduler} address, got {address}" % given[0], address=address)
+        for name, path in files.items():
             if not Path(path).is_file() or not os.access(path, os.R_OK):
-                raise UserError(f"{option}: {path}: no such readable file")
+                raise InputError("{%s}: {path}: no such readable file" % name, path=path)
         from distributed.security import Security
 
         return Security(tls_ca_file=self.tls_ca, tls_client_cert=self.tls_cert, tls_client_key=self.tls_key,
@@ -173,19 +173,20 @@ class DaskBackend(_SlicedBackend):
         try:
             from distributed import Client
         except ImportError:
-            raise UserError(DASK_MISSING) from None
+            raise InputError(DASK_MISSING) from None
         self._options = options or DaskOptions()
         self._own = not isinstance(scheduler, Client)
         self._address = scheduler if self._own else scheduler.scheduler.address
         if self._own and "://" in str(scheduler) and not str(scheduler).startswith(("tcp://", "tls://")):
-            raise UserError(f"--scheduler: expected an address tcp://host:port or tls://host:port (host:port alone "
-                            f"is tcp), got {scheduler!r}")  # fmt: skip
+            raise InputError("{scheduler}: expected an address tcp://host:port or tls://host:port (host:port alone "
+                             "is tcp), got {given}", given=repr(scheduler))  # fmt: skip
         security = self._options.security(scheduler) if self._own else None
         try:
             self._client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S, security=security) if self._own \
                 else scheduler  # fmt: skip
         except (OSError, TimeoutError, ValueError) as e:
-            raise UserError(f"--scheduler {scheduler}: cannot connect: {str(e).splitlines()[0] if str(e) else e}") from None
+            raise InputError("{scheduler} {address}: cannot connect: {why}", address=scheduler,
+                             why=str(e).splitlines()[0] if str(e) else e) from None
         try:
             self._wait_for_workers()
         except BaseException:
@@ -197,8 +198,9 @@ class DaskBackend(_SlicedBackend):
         try:
             self._client.wait_for_workers(1, timeout=timeout)
         except TimeoutError:  # distributed's WorkerStartTimeoutError
-            raise UserError(f"--scheduler {self._address}: no Dask worker joined within {timeout:g} s; start workers "
-                            "(dask worker ADDRESS --nthreads 1) or raise --worker-timeout") from None  # fmt: skip
+            raise InputError("{scheduler} {address}: no Dask worker joined within {timeout} s; start workers "
+                             "(dask worker ADDRESS --nthreads 1) or raise {worker_timeout}", address=self._address,
+                             timeout=f"{timeout:g}") from None  # fmt: skip
 
     @property
     def parts(self) -> int:
@@ -224,10 +226,10 @@ def open_backend(workers: int | None = None, scheduler=None, scheduler_options: 
     or a ``distributed.Client``). Call ``close()`` when done."""
     if scheduler is not None:
         if workers is not None:
-            raise UserError("--workers and --scheduler are exclusive (Dask sizes the work by its workers)")
+            raise InputError("{workers} and {scheduler} are exclusive (Dask sizes the work by its workers)")
         return DaskBackend(scheduler, scheduler_options)
     n = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise UserError(f"--workers must be an integer >= 1, got {workers!r}")
+        raise InputError("{workers} must be an integer >= 1, got {given}", given=repr(workers))
     return InProcessBackend() if n == 1 else ProcessPoolBackend(n)
 
