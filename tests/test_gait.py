@@ -1,6 +1,10 @@
 """Gait traits (warpwalk.gait) against synthetic recordings built here with known traits, and on a real walk."""
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,3 +129,18 @@ def test_traits_of_a_real_walk(model):
     assert all(math.isfinite(v) for v in t.values()), t
     assert 0 < t["peak_height"] < 0.5 and t["peak_above_surface"] == pytest.approx(t["peak_height"] - 0.5)
     assert abs(t["torso_lean"]) < 30 and 0 < t["tibia_angle"] < 180 and 0 <= t["lateral_excursion"] < 0.2
+
+
+def test_paper_study_of_a_sweep(tiny_sweep, tmp_path):
+    """benchmarks/paper_study.py on the tiny sweep: a row per run and per default-controller cell, the
+    replays equal to the sweep's walks, the figure and the JSON written."""
+    script = Path(__file__).parents[1] / "benchmarks" / "paper_study.py"
+    subprocess.run([sys.executable, str(script), str(tiny_sweep), str(tmp_path), "--fps", "50"], check=True,
+                   capture_output=True)  # fmt: skip
+    study = json.loads((tmp_path / "traits.json").read_text())
+    assert [(r["criterion"], r["level"]) for r in study["rows"]] == [
+        ("f(3,6,1)", 0.0), ("f(3,6,1)", 0.5), ("default controller", 0.0), ("default controller", 0.5)]
+    assert study["replay_mismatch"] < 1e-9 and study["missing"] == []
+    assert (tmp_path / "peak_height.png").stat().st_size > 0
+    table = (tmp_path / "study.md").read_text()
+    assert table.count("| f(3,6,1) | t | 0.7 |") == 2
