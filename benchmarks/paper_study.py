@@ -85,6 +85,12 @@ def _value(trait: str, v: float) -> str:
     return "–" if not math.isfinite(v) else COLUMNS[trait][1].format(v)
 
 
+def _peak(row: dict) -> str:
+    """A row's peak height, with the share of its steps out of the liquid where there is liquid."""
+    out = row["leaves_liquid"]
+    return _value("peak_height", row["peak_height"]) + (f" ({_value('leaves_liquid', out)} out)" if math.isfinite(out) else "")
+
+
 def _order(rows: list[dict]) -> list[str]:
     """Criteria in the order they first appear, the default controller last."""
     names = list(dict.fromkeys(r["criterion"] for r in rows if r["criterion"] != BASELINE))
@@ -115,9 +121,7 @@ def markdown(study: dict) -> str:
             "|---|---|" + "---:|" * len(levels)]  # fmt: skip
     for name, v in dict.fromkeys((r["criterion"], r["speed"]) for r in rows):
         at = {r["level"]: r for r in rows if (r["criterion"], r["speed"]) == (name, v)}
-        cells = [(_value("peak_height", at[h]["peak_height"]) +
-                  (f" ({_value('leaves_liquid', at[h]['leaves_liquid'])} out)" if math.isfinite(at[h]["leaves_liquid"]) else ""))
-                 if h in at else "" for h in levels]  # fmt: skip
+        cells = [_peak(at[h]) if h in at else "" for h in levels]
         out.append(f"| {name} | {v:g} | " + " | ".join(cells) + " |")
     out += ["", "## Columns", ""] + [f"- {COLUMNS[k][0]}: {what} [{unit}]" for k, (what, unit) in TRAITS.items()]
     return "\n".join(out) + "\n"

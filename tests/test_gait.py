@@ -66,7 +66,8 @@ def synthetic(level=0.3, stance=None, bow=BOW, torso=TORSO):
 def test_steps_of_the_window():
     _, stance = synthetic()
     steps = window_steps(np.arange(FRAMES) / FPS, stance, WARMUP)
-    assert [(st.start, st.end, st.swing) for st in steps] == [(i * STEP, (i + 1) * STEP, 1 - i % 2) for i in range(2, 8)]
+    expected = [(i * STEP, (i + 1) * STEP, 1 - i % 2) for i in range(2, 8)]  # right foot swings in even steps
+    assert [(st.start, st.end, st.swing) for st in steps] == expected
 
 
 def test_traits_of_a_known_gait():

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import quat_rotate
-from .objective import NORMED
+from .objective import METRIC_AXES, NORMED
 from .recording import Recording
 from .walk import WalkResult
 
@@ -38,9 +38,7 @@ TRAITS = {
     "tibia_angle": ("swing tibia (ankle -> knee) to the heading at mid-swing, sagittal plane; 90 = vertical", "deg"),
     "torso_lean": ("torso pitch from vertical, forward positive, mean over the window", "deg"),
     "lateral_excursion": ("swing foot's max horizontal deviation from its lift-off -> touch-down line", "m"),
-    "energy_per_s": ("energy: sum |torque| per second of the window", "N m"),
-    "accel_per_s": ("accelerations (0.25 target + 0.75 actual) per second", "rad/s^2"),
-    "drag_per_s": ("drag: sum |drag torque at the joints| per second", "N m"),
+    **{f"{metric}_per_s": METRIC_AXES[f"{metric}_per_s"] for _, metric, _ in NORMED},  # of the window
     "speed_error": ("relative error of the mean speed over the window", "-"),
 }
 GAIT_TRAITS = tuple(TRAITS)[:7]
