@@ -2,8 +2,8 @@
 the swing tibia and the torso lean, measured per walk over the evaluation window after the warm-up.
 
 Frames (SPEC 2): world y up, ground at y = 0; the walk's *heading* is the unit horizontal direction
-of the pelvis's displacement over the window (the direction of motion; +z for a straight walk at
-heading 0), the *sagittal plane* the vertical plane along it. A body's pose is its centre of mass and
+of the pelvis's displacement over the window's steps (the direction of motion; +z for a straight
+walk at heading 0), the *sagittal plane* the vertical plane along it. A body's pose is its centre of mass and
 its orientation (body axes along the world's at rest). Steps come from the controller's stance per
 frame (``WalkResult.frames["stance"]``: 0 left stance, the right foot swings; 1 the reverse): a step
 runs from the first frame of a stance (lift-off of its swing foot) to the first frame of the next
@@ -28,20 +28,26 @@ TORSO, PELVIS = "torso", "pelvis"
 LONG_AXIS = np.array([0.0, 1.0, 0.0])  # body frame: the shank's capsule axis (ankle -> knee), the torso's up
 START_SLACK = 1e-9  # s: a step starting this close before the warm-up's end belongs to the window
 
-# trait -> (what, unit), in table order; the gait traits are NaN for a walk that fell or failed, or that
-# has no step in its window; the liquid traits are NaN where no step's swing had liquid (level 0)
-TRAITS = {
+# gait trait -> (what, unit); NaN for a walk that fell or failed, or that has no step in its window;
+# the liquid's two NaN where no step's swing had liquid (level 0)
+GAIT = {
     "steps": ("steps in the window", "-"),
-    "peak_height": ("swing-foot peak height above the ground (foot COM, mean over steps)", "m"),
-    "peak_above_surface": ("swing-foot peak height above the liquid surface", "m"),
+    "peak_height": ("swing-foot peak height above the ground (foot COM), mean over steps", "m"),
+    "peak_above_surface": ("swing-foot peak height above the liquid surface, mean over steps", "m"),
     "leaves_liquid": ("fraction of steps whose swing-foot peak is above the surface", "-"),
-    "tibia_angle": ("swing tibia (ankle -> knee) to the heading at mid-swing, sagittal plane; 90 = vertical", "deg"),
+    "tibia_angle": ("swing tibia (ankle -> knee) to the heading at mid-swing, sagittal plane, mean over steps; "
+                    "90 = vertical, below 90 = knee ahead of the ankle", "deg"),
     "torso_lean": ("torso pitch from vertical, forward positive, mean over the window", "deg"),
-    "lateral_excursion": ("swing foot's max horizontal deviation from its lift-off -> touch-down line", "m"),
-    **{f"{metric}_per_s": METRIC_AXES[f"{metric}_per_s"] for _, metric, _ in NORMED},  # of the window
+    "lateral_excursion": ("swing foot's max horizontal deviation from its lift-off -> touch-down line, mean over steps",
+                          "m"),
+}  # fmt: skip
+GAIT_TRAITS = tuple(GAIT)
+# every trait of a walk, in table order: the gait's, the objective's terms per second of the window, the speed error
+TRAITS = {
+    **GAIT,
+    **{f"{metric}_per_s": METRIC_AXES[f"{metric}_per_s"] for _, metric, _ in NORMED},
     "speed_error": ("relative error of the mean speed over the window", "-"),
 }
-GAIT_TRAITS = tuple(TRAITS)[:7]
 
 
 @dataclass(frozen=True)
@@ -84,8 +90,8 @@ def gait_traits(rec: Recording, stance: np.ndarray, body_names: list[str], warmu
         return out
     idx = body_names.index
     pos, quat = rec.body_pos, rec.body_quat
-    travel = np.subtract(*pos[[steps[-1].end, steps[0].start], idx(PELVIS)][:, [0, 2]])
-    heading = travel / np.linalg.norm(travel)
+    first, last = pos[[steps[0].start, steps[-1].end], idx(PELVIS)][:, [0, 2]]
+    heading = (last - first) / np.linalg.norm(last - first)
     peaks, above, wet, tibia, lateral = [], [], [], [], []
     for s in steps:
         foot = pos[s.start : s.end + 1, idx(FEET[s.swing])]
