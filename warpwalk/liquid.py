@@ -110,11 +110,11 @@ class LiquidSchedule(Schedule):
 
 def liquid_arrays(schedules: list[LiquidSchedule]) -> LiquidArrays:
     """Kernel arrays for one liquid schedule per candidate (or one shared)."""
-    a = schedule_arrays(schedules, LiquidArrays)
     unique, index = distinct(schedules)
-    a.drag_model = wp.array(np.array([DRAG_MODELS[s.drag_model] for s in unique], np.int32)[index], dtype=wp.int32, device=DEVICE)
-    a.added_mass = wp.array(np.array([int(s.added_mass) for s in unique], np.int32)[index], dtype=wp.int32, device=DEVICE)
-    return a
+    per_row = {name: wp.array(np.array([f(s) for s in unique], np.int32)[index], dtype=wp.int32, device=DEVICE)
+               for name, f in (("drag_model", lambda s: DRAG_MODELS[s.drag_model]),
+                               ("added_mass", lambda s: int(s.added_mass)))}  # fmt: skip
+    return schedule_arrays(schedules, LiquidArrays, **per_row)
 
 
 NO_LIQUID = LiquidSchedule()

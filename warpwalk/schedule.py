@@ -110,9 +110,10 @@ def values_at(schedules: list[Schedule], t, n: int) -> np.ndarray:
     return out
 
 
-def schedule_arrays(schedules: list[Schedule], struct_cls):
+def schedule_arrays(schedules: list[Schedule], struct_cls, **fields):
     """Kernel struct (knot_time (R, K), knot_value (R, K) vec4) of one schedule per row, knots padded
-    to a common count by repeating the last values past the last knot."""
+    to a common count by repeating the last values past the last knot; ``fields``: the struct's other
+    arrays, given by the caller."""
     unique, index = distinct(schedules)
     times = [s.knot_times() for s in unique]
     k = max(len(t) for t in times)
@@ -122,4 +123,4 @@ def schedule_arrays(schedules: list[Schedule], struct_cls):
         kt[r] = np.r_[t, t[-1] + 1.0 + np.arange(k - len(t))]
         kv[r] = s.at(kt[r])
     return make_struct(struct_cls, knot_time=wp.array(kt[index], dtype=wp.float64, device=DEVICE),
-                       knot_value=wp.array(kv[index], dtype=wp.vec4d, device=DEVICE))  # fmt: skip
+                       knot_value=wp.array(kv[index], dtype=wp.vec4d, device=DEVICE), **fields)  # fmt: skip
