@@ -21,7 +21,6 @@ from warpwalk.bench import WATER
 from warpwalk.kernels.learning import advance_phase, observe
 from warpwalk.kernels.metrics import target_acceleration
 from warpwalk.kernels.schedule import schedule_at
-from warpwalk.kernels.spatial import f64
 from warpwalk.kernels.swing import compute_swing_ik, update_manual_weight
 from warpwalk.kernels.torques import (
     actuator_effort,
