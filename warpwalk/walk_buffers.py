@@ -27,7 +27,7 @@ from .launch import launch
 from .liquid import liquid_arrays
 from .model import Model
 from .runtime import DEVICE, clone_struct, make_struct, zeros
-from .schedule import distinct, schedule_arrays, values_at
+from .schedule import schedule_arrays, values_at
 from .state import State, make_data
 
 
@@ -48,8 +48,9 @@ def make_controller_state(model: Model, controller, state: State, commands: list
     (right) ankle's offset from the COM in the character frame, velocity curves at the commands (``commands``:
     CommandSchedule per candidate, repeating)."""
     n = state.n
-    _, pose_of = distinct([row.tobytes() for row in state.q])  # the candidates start from a few poses
-    fk = forward_kinematics(model, state.q[np.unique(pose_of, return_index=True)[1]])  # one row per pose
+    _, first, pose_of = np.unique(state.q, axis=0, return_index=True, return_inverse=True)  # a few start poses
+    fk = forward_kinematics(model, state.q[first])  # one row per pose
+    pose_of = pose_of.reshape(-1)
     ankle = joint_anchor(model, fk, controller.arrays.role_body.numpy()[ROLE_SWING_ANKLE, 0])
     heading = 2 * np.arctan2(state.q[:, 5], state.q[:, 3])  # at the start the root is only turned about y
     off = (ankle - center_of_mass(model, fk))[pose_of]
