@@ -2,7 +2,8 @@
 
 N candidates of the default controller walk 1 s in 0.5 m of water (as ``warpwalk bench
 --profile``); then, on copies of that state, one launch per k runs the first k stages of
-kernels/walk.py's eval_walk_controller (in its order) ``reps`` times per candidate. A stage's
+kernels/walk.py's eval_walk_controller (a copy of its stage calls, in its order: keep the two in
+step) ``reps`` times per candidate. A stage's
 cost is the difference of consecutive prefixes [us of process CPU time per candidate-step]; the
 repetitions drift the copy as the profile's controller part does (the phase advances, a stance
 swap may happen). Run: python benchmarks/controller_stages.py [--candidates 256] [--repeat 3]
