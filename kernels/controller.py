@@ -87,26 +87,6 @@ def ipm_step_offset(v: f64, h: f64, g: f64) -> f64:
 
 
 @wp.func
-def drag_tilt_offset(accel: vec3, h: f64, g: f64) -> vec3:
-    """Foot offset from the COM [m] that balances a point mass at height h [m] under gravity g [m/s^2]
-    and a steady horizontal acceleration ``accel`` [m/s^2] (liquid drag per unit mass): the pendulum
-    stands along the tilted vertical (accel, -g), so the foot goes h accel / g along ``accel``
-    (liquid-aware IPM, warpwalk's addition to SPEC 6.7)."""
-    return accel * (h / g)
-
-
-@wp.func
-def drag_at_command(drag: f64, vd: f64, mean: f64) -> f64:
-    """Sagittal drag per unit mass [m/s^2] for the drag tilt: measured at the last step's mean speed
-    ``mean`` [m/s]; above the commanded speed ``vd`` it is scaled to vd as quadratic drag,
-    (vd / mean)^2, at least a quarter, so a speed-up does not feed back into more tilt."""
-    if vd > ZERO and mean > vd:
-        r = wp.max(vd / mean, HALF)
-        return drag * r * r
-    return drag
-
-
-@wp.func
 def apparent_gravity(g: f64, lift: f64, mass: f64) -> f64:
     """Gravity felt by a body of ``mass`` [kg] with buoyancy ``lift`` [N]: g - lift / mass [m/s^2], floored
     at 0.2 g so the IPM formula stays defined when the character (nearly) floats."""

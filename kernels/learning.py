@@ -30,10 +30,11 @@ CORONAL_CURVE_MAX = wp.constant(f64(1.0))  # |coronal curve| bound [m/s]
 
 
 @wp.func
-def ipm_offset_update(delta: f64, err: f64, prev_err: f64, kp: f64, kd: f64, delta_max: f64) -> f64:
+def ipm_offset_update(delta: f64, err: f64, prev_err: f64, kp: f64, kd: f64, delta_max: f64, delta_rate: f64) -> f64:
     """IPM offset Delta after a step [m] (SPEC 6.10): a PD on the step's mean speed error ``err`` [m/s]
-    (slower than desired: shorter steps), |Delta| <= delta_max."""
-    return wp.clamp(delta - kp * err - kd * (err - prev_err), -delta_max, delta_max)
+    (slower than desired: shorter steps), changing by at most ``delta_rate`` [m] per step, |Delta| <= delta_max."""
+    change = wp.clamp(-kp * err - kd * (err - prev_err), -delta_rate, delta_rate)
+    return wp.clamp(delta + change, -delta_max, delta_max)
 
 
 @wp.func
@@ -49,7 +50,7 @@ def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateA
     rescaled by 1 / mean(o) and the coronal one shifted by V_c - (mean of the last two
     steps); e >= threshold: unstable (IPM for the whole next step); more than
     ``curve_reset_steps`` unstable steps in a row reset the curves. Delta follows a PD
-    on the step's mean speed error, |Delta| <= delta_max. ``t``: time now [s].
+    on the step's mean speed error, changing by at most delta_rate per step, |Delta| <= delta_max. ``t``: time now [s].
 
     Reads: cs (observations, curves, counters), w.command. Writes: cs (curves, unstable, unstable_run,
     stable_steps, prev_coronal_mean, delta, prev_speed_error), metrics.unstable_steps.
@@ -123,7 +124,8 @@ def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateA
     # IPM offset: a PD on the step's mean speed error; slower than desired -> shorter steps
     err = vd - cs.step_speed_sum[cid] / cs.step_duration[cid]
     cs.delta[cid] = ipm_offset_update(
-        cs.delta[cid], err, cs.prev_speed_error[cid], param(cid, ctrl, P_DELTA_KP), param(cid, ctrl, P_DELTA_KD), ctrl.delta_max
+        cs.delta[cid], err, cs.prev_speed_error[cid], param(cid, ctrl, P_DELTA_KP), param(cid, ctrl, P_DELTA_KD), ctrl.delta_max,
+        ctrl.delta_rate,
     )
     cs.prev_speed_error[cid] = err
 

@@ -3,7 +3,7 @@ and the two-link IK of the swing hip and knee toward it. World frame y up [m].""
 
 import warp as wp
 
-from .controller import drag_at_command, drag_tilt_offset, frame_rotation, ipm_step_offset, signed_angle, swing_blend, two_link_knee
+from .controller import frame_rotation, ipm_step_offset, signed_angle, swing_blend, two_link_knee
 from .spatial import HALF, ONE, ZERO, f64, quat_rotvec, vec3
 from .types import DataArrays, ModelArrays
 from .walk_types import (
@@ -44,21 +44,15 @@ def swing_ankle_target(
     Both ends of the horizontal blend (see swing_blend) are offsets from the current COM in
     the character frame (Cartwheel-3D's initialStep and IPM step), so the foot is placed
     relative to where the body is; the height follows the swing curve.
-    Reads cs.prev_speed_error, cs.delta, cs.manual_weight, cs.swing_start.
+    Reads cs.delta, cs.manual_weight, cs.swing_start.
     """
     cid = w.cid
     g = w.g_eff
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
-    # steady drag tilts the pendulum's vertical: the foot goes behind the IPM point for a forward walk
-    # (the sagittal drag taken at most at the commanded speed: drag_at_command; the last step's mean
-    # speed is known while learning is on, else the drag is used as measured)
-    a = wp.quat_rotate_inv(w.char_rot, w.drag_accel)
-    a = vec3(a[0], a[1], drag_at_command(a[2], w.command[0], w.command[0] - cs.prev_speed_error[cid]))
-    tilt = drag_tilt_offset(a, h, g)
     sz = param(cid, ctrl, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(cid, ctrl, P_IPM_SHORTENING)
-    sz = wp.clamp(sz + tilt[2] + cs.delta[cid], -lim, lim)
-    sx = param(cid, ctrl, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g) + tilt[0]
+    sz = wp.clamp(sz + cs.delta[cid], -lim, lim)
+    sx = param(cid, ctrl, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
     # step width (after Cartwheel's adjustCoronalStepLocation): while the coronal speed is near its
     # command, place the foot half the width outward of the COM and keep the COM there
     half_width = HALF * w.command[2] * w.side

@@ -17,8 +17,6 @@ from support import controller_probe as P
 from warpwalk.kernels.controller import (
     apparent_gravity,
     combiner_weights,
-    drag_at_command,
-    drag_tilt_offset,
     ipm_step_offset,
     pd_torque,
     swing_blend,
@@ -339,26 +337,6 @@ def test_ipm_step_offset_conserves_pendulum_energy(v, h):
     assert float(ipm_step_offset(f64(-v), f64(h), f64(G))) == pytest.approx(-d)
 
 
-@pytest.mark.parametrize("a", [(0.0, 0.0, -0.9), (0.3, 0.0, -0.5), (-0.2, 0.0, 0.4)])
-def test_drag_tilt_offset_balances_the_pendulum(a):
-    # point mass at height h over the foot, gravity and a horizontal acceleration a (drag / m):
-    # with the foot at the offset, the moment of (m a - m g y) about the foot vanishes
-    h, m = 0.9, 70.0
-    foot = np.array(drag_tilt_offset(wp.vec3d(*a), f64(h), f64(G)))
-    r = np.array([0.0, h, 0.0]) - foot  # COM relative to the foot
-    force = m * (np.array(a) + [0.0, -G, 0.0])
-    np.testing.assert_allclose(np.cross(r, force), 0.0, atol=1e-12)
-    assert foot[1] == 0.0 and (np.dot(foot, a) > 0 or not any(a))  # along the drag: behind a forward walker
-
-
-def test_drag_at_command_scales_quadratic_drag_down_to_the_commanded_speed():
-    d = lambda drag, vd, mean: float(drag_at_command(f64(drag), f64(vd), f64(mean)))  # noqa: E731
-    assert d(-0.8, 0.5, 0.5) == -0.8 and d(-0.8, 0.5, 0.4) == -0.8  # at or below the command: as measured
-    assert d(-0.8, 0.5, 0.625) == pytest.approx(-0.8 * 0.8**2, rel=1e-15)  # 25 % fast: drag at 0.5 m/s
-    assert d(-0.8, 0.5, 2.0) == pytest.approx(-0.8 * 0.25, rel=1e-15)  # bounded at a quarter
-    assert d(-0.8, 0.0, 0.3) == -0.8  # standing command
-
-
 def test_apparent_gravity_is_weight_minus_buoyancy_per_mass():
     m = 70.0
     assert float(apparent_gravity(f64(G), f64(0.0), f64(m))) == G
@@ -480,13 +458,29 @@ def test_instability_threshold_is_high_until_five_stable_steps_in_a_row(model, c
 
 
 def test_ipm_offset_is_bounded(model, ctrl):
-    lr = Learner(model, ctrl)
+    lr, bound = Learner(model, ctrl), ctrl.config.learning.delta_max
     for _ in range(50):
         lr.step(np.ones(10), mean_speed=0.0)  # far too slow, every step
-    assert lr.cs.delta.numpy()[0] == pytest.approx(-0.09)
+    assert lr.cs.delta.numpy()[0] == pytest.approx(-bound)
     for _ in range(100):
         lr.step(np.ones(10), mean_speed=3.0)
-    assert lr.cs.delta.numpy()[0] == pytest.approx(0.09)
+    assert lr.cs.delta.numpy()[0] == pytest.approx(bound)
+
+
+def test_ipm_offset_follows_a_rate_bounded_pd_on_the_step_speed_error(model, ctrl):
+    # numpy statement of the update: Delta -= kp e + kd (e - e_prev), each change within +-delta_rate,
+    # Delta within +-delta_max; e = V_d - the step's mean speed
+    lr, cfg = Learner(model, ctrl), ctrl.config.learning
+    speeds = [0.0, 0.1, 0.35, 0.6, 0.69, 0.75, 0.9, 1.4, 0.72, 0.7, 0.2]
+    delta, prev, changes = 0.0, 0.0, []
+    for v in speeds:
+        lr.step(np.ones(10), mean_speed=v)
+        e = lr.speed - v
+        change = np.clip(-cfg.delta_kp * e - cfg.delta_kd * (e - prev), -cfg.delta_rate, cfg.delta_rate)
+        delta, prev = float(np.clip(delta + change, -cfg.delta_max, cfg.delta_max)), e
+        changes.append(abs(change) == cfg.delta_rate)
+        assert lr.cs.delta.numpy()[0] == pytest.approx(delta, abs=1e-15)
+    assert 0 < sum(changes) < len(speeds)  # both sides of the rate bound were exercised
 
 
 def test_standing_still_the_variation_is_the_coronal_curves(model, ctrl):

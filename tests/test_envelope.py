@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 
 from warpwalk import load_controller
-from warpwalk.envelope import SWITCH_RAMP, Cell, envelope_grid, envelope_walks, meets_target, run_envelope
+from warpwalk.envelope import (OUT_OF_REACH, SWITCH_RAMP, Cell, envelope_grid, envelope_walks, friction_demand, meets_target,
+                               out_of_reach, run_envelope)  # fmt: skip
 from warpwalk.commands import cli
 from warpwalk.commands.envelope import format_envelope, parse_liquids
 from warpwalk.envelope_plot import plot_envelope
 from warpwalk.liquid import LiquidSchedule, liquid_wrench, load_liquid
+from warpwalk.poses import standing_pose
 from warpwalk.walk import CommandSchedule, run_walks
 
 SHORT = dict(duration=3.0, window=1.0)  # s: the shortest walks that measure a speed after the 2 s warm-up
@@ -110,6 +112,7 @@ def test_cells_are_the_walks_of_their_grid_points(model):
         assert (c.fell, c.failed, c.unstable_steps) == (m["fell"][i], m["failed"][i], m["unstable_steps"][i])
         assert (c.torque_demand, c.saturated_fraction) == (m["mean_torque_demand"][i], m["saturated_fraction"][i])
         assert c.fall_time == (m["fall_time"][i] if m["fell"][i] else None)
+        assert c.friction_demand == friction_demand(model, [points[i]])[0]
         assert c.meets_target == meets_target(**dataclasses.asdict(c))
 
 
@@ -138,20 +141,47 @@ def test_target_on_hand_made_records(record, meets):
     assert meets_target(**record) is meets
 
 
-def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, **kw) -> Cell:
+def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, friction=0.1, **kw) -> Cell:
     density, viscosity = {"water": (1000.0, 1.0), "1100:4": (1100.0, 4.0)}[liquid]
     measured = dict(speed=speed, level=level, liquid=liquid, density=density, viscosity=viscosity,
                     switch_at=None, fell=fell, fall_time=3.25 if fell else None, failed=False,
                     mean_speed=math.nan if fell else speed * (1 - error), speed_error=math.nan if fell else error,
                     max_stance_slip_m=slip, steps=20, unstable_steps=0, torque_demand=0.6,
-                    saturated_fraction=0.3 if fell else 0.01, **kw)  # fmt: skip
+                    saturated_fraction=0.3 if fell else 0.01, friction_demand=friction, **kw)  # fmt: skip
     return Cell(**measured, meets_target=meets_target(**measured))
 
 
 HAND_MADE = [cell("water", 0.3, 0.0, error=0.002), cell("water", 0.3, 0.5, error=0.03),
              cell("water", 0.7, 0.0, slip=0.007), cell("water", 0.7, 0.5),
              cell("1100:4", 0.3, 0.0), cell("1100:4", 0.3, 0.5, error=0.015),
-             cell("1100:4", 0.7, 0.0), cell("1100:4", 0.7, 0.5, fell=True)]  # fmt: skip
+             cell("1100:4", 0.7, 0.0), cell("1100:4", 0.7, 0.5, fell=True, friction=1.3)]  # fmt: skip
+
+
+def test_friction_demand_is_the_standing_drag_at_speed_over_the_friction_of_the_feet(model):
+    """Against liquid_wrench (the drag kernels' public face, tested on closed forms): the sagittal drag of the
+    standing pose translating at the speed, over mu (m g - buoyancy); zero on land; the seed's drag grows
+    as the speed squared and the viscosity ratio, the friction budget not at all."""
+    liquids = parse_liquids("1000:1,1000:4")  # the seed's drag model
+    grid = envelope_grid([0.35, 0.7], [0.0, 0.6], liquids)
+    got = friction_demand(model, grid)
+    q = np.tile(standing_pose(model), (len(grid), 1))
+    qd = np.zeros((len(grid), model.nv))
+    qd[:, 2] = [v for v, _, _ in grid]
+    df, _, bf, _ = liquid_wrench(model, q, qd, [h for _, h, _ in grid], [liq.density for *_, liq in grid],
+                                 [liq.viscosity for *_, liq in grid])  # fmt: skip
+    mu = float(model.contact_mu.numpy().min())
+    np.testing.assert_allclose(got, -df[..., 2].sum(1) / (mu * (model.total_mass * 9.81 - bf[..., 1].sum(1))), rtol=1e-12)
+    by = {(v, h, liq.name): d for (v, h, liq), d in zip(grid, got)}
+    assert [by[(v, 0.0, n)] for v in (0.35, 0.7) for n in ("1000:1", "1000:4")] == [0.0] * 4
+    assert by[(0.7, 0.6, "1000:1")] == pytest.approx(4 * by[(0.35, 0.6, "1000:1")], rel=1e-9)
+    assert by[(0.7, 0.6, "1000:4")] == pytest.approx(4 * by[(0.7, 0.6, "1000:1")], rel=1e-9)
+    assert 0 < by[(0.7, 0.6, "1000:1")] < 0.1  # water at the knees is far from the friction limit
+
+
+def test_deep_fast_viscous_cells_are_out_of_reach(model):
+    """1 m/s in 1 m of the 1100:4 liquid asks more friction than the feet have; 0.7 m/s does not."""
+    fast, slow = friction_demand(model, envelope_grid([1.0, 0.7], [1.0], parse_liquids("1100:4")))
+    assert fast >= OUT_OF_REACH > slow
 
 
 def test_record_json_is_strict():
@@ -163,10 +193,13 @@ def test_record_json_is_strict():
 
 def test_table_has_a_matrix_per_liquid_and_the_count():
     report = dict(duration=60.0, switch_at=None, controller="default", window=20.0, cells_meeting_target=5,
-                  cell_count=8, falls=1)  # fmt: skip
+                  cell_count=8, falls=1, cells_out_of_reach=1)  # fmt: skip
     text = format_envelope(report, HAND_MADE)
     lines = text.splitlines()
-    assert lines[-1] == "5/8 cells meet the target, 1 falls"
+    assert lines[-1] == "5/8 cells meet the target, 1 falls, 1 out of reach"
+    assert [c.friction_demand >= OUT_OF_REACH for c in out_of_reach(HAND_MADE)] == [True]
+    assert lines.count("out of reach (the drag needs more friction than the feet have, demand >= 1): "
+                       "0.7 m/s at 0.5 m (1.30)") == 1  # fmt: skip
     assert sum(c.meets_target for c in HAND_MADE) == 5
     row = next(i for i, x in enumerate(lines) if x.startswith("1100:4: density 1100 kg/m^3, viscosity ratio 4"))
     assert lines[row + 1].split() == ["speed", "\\", "level", "0", "m", "0.5", "m"]

@@ -154,7 +154,8 @@ def test_bad_parameter_files_are_refused(tmp_path, capsys, no_walk, text, needle
 
 @pytest.mark.parametrize("old, new, needle", [
     ("lKnee = {", "# lKnee = {", "gains.lKnee: missing"),
-    ("delta_max = 0.09", "delta_max = -0.09", "learning.delta_max: must be > 0"),
+    ("delta_max = 0.25", "delta_max = -0.09", "learning.delta_max: must be > 0"),
+    ("delta_rate = 0.02", "delta_rate = 0", "learning.delta_rate: must be > 0"),
     ("pelvis_height = 0.5", "pelvis_height = -1", "fall.pelvis_height: must be > 0 m"),
 ])  # fmt: skip
 def test_bad_controller_files_are_refused(tmp_path, capsys, no_walk, old, new, needle):

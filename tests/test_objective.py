@@ -112,7 +112,7 @@ def test_a_walk_that_goes_non_finite_is_a_failed_simulation(model, ctrl):
     m = ww.run_walks(model, ctrl, duration=3.0, knot_values=knots, params=params).metrics
     assert list(m["failed"]) == [False, True]
     fitness = O.objective_terms(m, (3.0, 6.0, 1.0), O.NORMS, 1.0)["fitness"]
-    assert fitness[0] < 1e10 and fitness[1] == np.inf
+    assert np.isfinite(fitness[0]) and fitness[1] == np.inf  # a finite walk scores, penalties and all
 
 
 def test_penalty_notes():

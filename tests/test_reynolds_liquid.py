@@ -251,7 +251,7 @@ def test_walk_cli_names_the_drag_model(tmp_path):
     assert r.stderr.strip() == "warpwalk: error: --drag-model: unknown drag model 'stokes' (choose from seed, reynolds)"
 
 
-WALKING_PRESETS = ("water", "sea_water", "brine", "olive_oil", "maple_syrup", "glycerol")
+WALKING_PRESETS = ("water", "sea_water", "brine", "olive_oil", "maple_syrup", "glycerol", "honey")
 
 
 def _preset_walks(names):
@@ -268,13 +268,6 @@ def test_every_walking_preset_walks_at_half_a_metre():
     m = _preset_walks(WALKING_PRESETS)
     assert not m["fell"].any() and not m["failed"].any()
     assert (m["speed_error"] < 0.02).all(), dict(zip(WALKING_PRESETS, m["speed_error"]))
-
-
-@pytest.mark.xfail(strict=True, reason="known gap (README, configs/liquids/honey.toml): the default controller falls "
-                   "in 0.5 m of honey at 0.5 m/s (3.2 s), since its liquid compensation")
-def test_honey_walks_at_half_a_metre():
-    m = _preset_walks(("honey",))
-    assert not m["fell"].any() and not m["failed"].any()
 
 
 def _on_surface(shape, p):

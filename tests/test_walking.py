@@ -162,9 +162,9 @@ def test_survives_three_ball_hits(model, ctrl, level):
 def test_ball_hits_no_fall_slip_bound_and_speed_back(model, ctrl):
     """Three 5 kg balls at 5 m/s, on land and in 0.5 m of water, for 8 launch times 0.07 s apart (the
     slip depends on the phase of the step a ball meets): no fall; the stance-foot slip stays within
-    the bound measured for this controller (README: 7.5-80 mm; the foot's torsional friction cannot
+    the bound measured for this controller (README: at most 64 mm; the foot's torsional friction cannot
     hold a side hit's yaw, so the < 1 cm target was withdrawn); the speed over the walk's last 10 s
-    (20-30 s, the hits end by 6.5 s) within 1.5 % (measured: 15 of the 16 walks within 1 %, one 1.46 %)."""
+    (20-30 s, the hits end by 6.5 s) within 1 % (measured: at most 0.34 %)."""
     firsts = 4.0 + 0.07 * np.arange(8)
     cases = [(f, h) for h in (0.0, 0.5) for f in firsts]
     res = run_walks(model, ctrl, duration=30.0, window=10.0, commands=CommandSchedule.make(speed=0.5),
@@ -172,5 +172,5 @@ def test_ball_hits_no_fall_slip_bound_and_speed_back(model, ctrl):
                     balls=[BallThrows(count=3, first=f) for f, _ in cases])  # fmt: skip
     m = metric_rows(res)
     assert not m["fell"].any() and not m["failed"].any()
-    assert m["max_stance_slip"].max() < 0.085, np.round(1000 * m["max_stance_slip"], 1)
-    assert m["speed_error"].max() < 0.015, np.round(100 * m["speed_error"], 2)
+    assert m["max_stance_slip"].max() < 0.07, np.round(1000 * m["max_stance_slip"], 1)
+    assert m["speed_error"].max() < 0.01, np.round(100 * m["speed_error"], 2)

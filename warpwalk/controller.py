@@ -190,11 +190,12 @@ class LearningConfig:
     threshold_start: float
     reset_after: int
     delta_max: float  # m
+    delta_rate: float  # m per step
     delta_kp: float
     delta_kd: float
 
     def check(self, err):
-        for key in ("threshold", "threshold_start", "delta_max"):
+        for key in ("threshold", "threshold_start", "delta_max", "delta_rate"):
             if not getattr(self, key) > 0:
                 err(key, f"must be > 0, got {getattr(self, key)}")
         if self.reset_after < 1:
@@ -268,6 +269,5 @@ def load_controller_config(path: str | Path | None = None) -> ControllerConfig:
 
 @functools.cache
 def default_delta_max() -> float:
-    """|IPM offset Delta| bound of the default controller [m] (SPEC 6.10: 0.09), the scale of the objective's
-    Delta factor where no controller is given."""
+    """|IPM offset Delta| bound of the default controller [m], the walk plot's Delta band where no bound is given."""
     return load_controller_config().learning.delta_max

@@ -164,6 +164,7 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
         fall_height=cfg.fall.pelvis_height,
         fall_tilt_cos=float(np.cos(cfg.fall.torso_tilt)),
         delta_max=lr.delta_max,
+        delta_rate=lr.delta_rate,
         curve_threshold=lr.threshold,
         curve_threshold_start=lr.threshold_start,
         curve_reset_steps=lr.reset_after,

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller_arrays import Controller
-from .liquid import SEED_LIQUID, LiquidPreset, LiquidSchedule
+from .dynamics import liquid_forces_about_com
+from .liquid import SEED_LIQUID, LiquidPreset, LiquidSchedule, liquid_arrays
 from .model import Model
+from .poses import standing_pose
 from .walk import CommandSchedule, run_walks
 
 DEFAULT_DURATION = 60.0  # s per walk
@@ -56,6 +58,7 @@ class Cell:
     steps: int
     unstable_steps: int  # steps whose velocity-curve variation reached the instability threshold
     torque_demand: float  # mean over the walk after the warm-up of the largest actuator torque asked for / its limit
+    friction_demand: float  # friction_demand(): >= 1 is out of reach, the feet cannot carry the drag
     saturated_fraction: float  # fraction of that time some actuator torque asked for exceeds its limit
     meets_target: bool
     drag_model: str = "seed"  # the liquid's (kernels/liquid.py)
@@ -85,6 +88,26 @@ def envelope_grid(speeds, levels, liquids: list[LiquidPreset]) -> list[tuple[flo
     return [(float(v), float(h), liq) for liq in liquids for v in speeds for h in levels]
 
 
+def friction_demand(model: Model, grid) -> np.ndarray:
+    """Per cell of ``grid`` (``envelope_grid``): the sagittal drag on the standing pose carried rigidly at the
+    cell's speed in its liquid, over the most friction the feet can give, mu (m g - buoyancy) (mu: the
+    lowest of the contact points'). An estimate of the mean drag a steady walk must push against (every
+    point of a walker advances at the walk's mean speed; swinging adds to the drag, which grows as the
+    speed squared): from 1 up, no steady walk at that speed exists whatever the controller, since the
+    only horizontal force that can balance the drag is the ground's friction."""
+    n = len(grid)
+    q = np.tile(standing_pose(model), (n, 1))
+    qd = np.zeros((n, model.nv))
+    qd[:, 2] = [v for v, _, _ in grid]  # the root's world velocity: forward (+z) at the desired speed
+    drag, _, buoyancy, _ = liquid_forces_about_com(model, q, qd, liquid_arrays(envelope_walks(grid)[1]))
+    mu = float(model.contact_mu.numpy().min())
+    weight = model.total_mass * float(np.linalg.norm(model.config.gravity))
+    return -drag[..., 2].sum(1) / (mu * (weight - buoyancy[..., 1].sum(1)))
+
+
+OUT_OF_REACH = 1.0  # friction_demand from which a cell cannot be walked at steady state
+
+
 def envelope_walks(grid, switch_at: float | None = None) -> tuple[list[CommandSchedule], list[LiquidSchedule]]:
     """The commands and liquid schedules of the cells of ``grid`` (``envelope_grid``), one each."""
     start = START_LIQUID
@@ -111,6 +134,7 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
     res = run_walks(model, controller, duration=duration, window=window, commands=commands, liquid=schedules,
                     **walk_options)  # fmt: skip
     m = res.metrics
+    friction = friction_demand(model, grid)
     cells = []
     for i, (v, h, liq) in enumerate(grid):
         measured = dict(
@@ -119,7 +143,8 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
             failed=bool(m["failed"][i]), mean_speed=float(m["mean_speed"][i]), speed_error=float(m["speed_error"][i]),
             max_stance_slip_m=float(m["max_stance_slip"][i]), steps=int(m["steps"][i]),
             unstable_steps=int(m["unstable_steps"][i]), torque_demand=float(m["mean_torque_demand"][i]),
-            saturated_fraction=float(m["saturated_fraction"][i]), drag_model=liq.drag_model,
+            saturated_fraction=float(m["saturated_fraction"][i]), friction_demand=float(friction[i]),
+            drag_model=liq.drag_model,
         )  # fmt: skip
         cells.append(Cell(**measured, meets_target=meets_target(**measured)))
     return cells
@@ -128,6 +153,11 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
 def count_outcomes(cells: list[Cell]) -> tuple[int, int]:
     """(cells meeting the target, cells that fell)."""
     return sum(c.meets_target for c in cells), sum(c.fell for c in cells)
+
+
+def out_of_reach(cells: list[Cell]) -> list[Cell]:
+    """The cells whose friction demand says no controller can walk them (``friction_demand``)."""
+    return [c for c in cells if c.friction_demand >= OUT_OF_REACH]
 
 
 def target_json() -> dict:

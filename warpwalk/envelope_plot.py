@@ -13,7 +13,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from .envelope import Cell, matrices
+from .envelope import OUT_OF_REACH, Cell, matrices
 from .plots import DPI, save_figure
 
 PANEL = (5.0, 4.0)  # inches per liquid panel: 500 x 400 px
@@ -26,7 +26,8 @@ NO_ERROR_COLOR = "0.85"  # grey: no speed measured (the walk fell before the win
 def envelope_plot_data(cells: list[Cell]) -> dict:
     """Per liquid (keys: its name) the matrices (speeds x levels) of the plot: ``error`` |speed error|
     [%] (NaN: not measured), ``slip`` max stance slip [mm], ``fell`` and ``meets`` (bool), ``fall_time``
-    [s] (NaN: no fall), ``saturated`` [%] of the time some torque asked for exceeds its limit; and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
+    [s] (NaN: no fall), ``saturated`` [%] of the time some torque asked for exceeds its limit, ``friction`` the friction
+    demand (``friction_demand``: >= 1 out of reach); and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
     m = matrices(cells)
 
     def each(f, dtype=float):
@@ -42,6 +43,7 @@ def envelope_plot_data(cells: list[Cell]) -> dict:
         "fall_time": each(lambda c: np.nan if c.fall_time is None else c.fall_time),
         "meets": each(lambda c: c.meets_target, bool),
         "saturated": each(lambda c: 100 * c.saturated_fraction),
+        "friction": each(lambda c: c.friction_demand),
     }
 
 
@@ -69,6 +71,9 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
                 if not meets[i, j]:
                     ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=2.5))
                 text = f"{err[i, j]:.2f} %\n{s:.1f} mm"
+            if d["friction"][name][i, j] >= OUT_OF_REACH:
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor="white", linewidth=0))
+                text += f"\nout of reach: friction x{d['friction'][name][i, j]:.2f}"
             ax.text(j, i, text, ha="center", va="center", fontsize=8, color="white",
                     bbox=dict(boxstyle="round,pad=0.15", facecolor="black", alpha=0.45, linewidth=0))  # fmt: skip
         ax.set_xticks(range(len(d["levels"])), [f"{h:g}" for h in d["levels"]])
@@ -81,6 +86,7 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
         ax.set_visible(False)
     fig.colorbar(image, ax=axes[:n].tolist(), label=f"|speed error| over the last {window:g} s [%]", extend="both")
     fig.suptitle(f"{title}: |speed error| and max stance slip per cell\nX: fell (limit: % of the time a torque asked "
-                 "for exceeds its limit); red frame: misses the target")  # fmt: skip
+                 "for exceeds its limit); red frame: misses the target; hatched: out of reach, the drag of the standing pose "
+                 "at that speed needs more friction than the feet have")  # fmt: skip
     save_figure(fig, path)
     return d

@@ -35,7 +35,6 @@ import math
 import numpy as np
 
 from . import limits, ranges
-from .controller import default_delta_max
 from .controller_arrays import load_controller
 from .errors import UserError
 from .liquid import LiquidSchedule
@@ -63,7 +62,8 @@ NORMED = (("norm_energy", "energy", "f_energ"), ("norm_accel", "accel", "f_acc")
 SPEED_PENALTY = 1e10
 SPEED_TOLERANCE = 0.01  # relative mean-speed error beyond which SPEED_PENALTY applies
 BALANCE_PENALTY = 1e15
-DELTA_FACTOR_WEIGHT = 0.1  # the Delta factor 1 + 0.1 |Delta| / delta_max of seed eq. 3
+DELTA_FACTOR_WEIGHT = 0.1  # the Delta factor 1 + 0.1 |Delta| / SEED_DELTA_MAX of seed eq. 3
+SEED_DELTA_MAX = 0.09  # m: the seed's |Delta| bound, the scale of its Delta factor (|Delta| counted up to it)
 # history metrics -> (what, unit) for the sweep plot's axes, in panel order
 METRIC_AXES = {
     "f_weighted": ("fitness without penalties", "normalized"),
@@ -157,15 +157,14 @@ def cell_walks(cells: list[dict], replay: dict) -> dict:
     )  # fmt: skip
 
 
-def objective_terms(metrics: dict, weights, norms: dict, window: float, delta_max: float | None = None) -> dict[str, np.ndarray]:
+def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[str, np.ndarray]:
     """The objective and its parts (arrays of N) from walk metrics; weights = (alpha, beta, gamma);
-    ``f_weighted``: the weighted terms times the Delta factor 1 + 0.1 |Delta| / delta_max (the controller's
-    bound [m], default the default controller's), the fitness without its penalties.
+    ``f_weighted``: the weighted terms times the Delta factor 1 + 0.1 min(|Delta|, 0.09) / 0.09 (seed eq. 3,
+    whatever the controller's own bound), the fitness without its penalties.
     Also the raw terms per second of the window, ``<metric>_per_s`` (``warpwalk calibrate`` averages them)."""
-    delta_max = default_delta_max() if delta_max is None else delta_max
     raw = {f"{metric}_per_s": metrics[metric] / window for _, metric, _ in NORMED}
     normed = {term: raw[f"{metric}_per_s"] / norms[norm] for norm, metric, term in NORMED}
-    penalty = 1.0 + DELTA_FACTOR_WEIGHT * np.minimum(np.abs(metrics["mean_delta"]), delta_max) / delta_max
+    penalty = 1.0 + DELTA_FACTOR_WEIGHT * np.minimum(np.abs(metrics["mean_delta"]), SEED_DELTA_MAX) / SEED_DELTA_MAX
     base = sum(w * normed[term] for w, (_, _, term) in zip(weights, NORMED)) * penalty
     # no measured speed (NaN: the walk failed or ended within its warm-up) misses the speed test
     speed = np.where(~(metrics["speed_error"] <= SPEED_TOLERANCE), SPEED_PENALTY, 0.0)
@@ -216,8 +215,7 @@ def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
     out = []
     for i, cell in enumerate(cells):
         m = {k: v[i : i + 1] for k, v in res.metrics.items() if np.ndim(v) == 1}
-        terms = objective_terms(m, cell["weights"], norms, replay["duration"] - replay["warmup"],
-                                ctrl.config.learning.delta_max)
+        terms = objective_terms(m, cell["weights"], norms, replay["duration"] - replay["warmup"])
         row = {k: float(v[0]) for k, v in terms.items()}
         row.update(mean_speed=float(m["mean_speed"][0]), unstable_steps=float(m["unstable_steps"][0]),
                    fell=float(m["fell"][0]), failed=float(m["failed"][0]), max_slip_m=float(m["max_stance_slip"][0]))  # fmt: skip

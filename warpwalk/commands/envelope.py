@@ -7,8 +7,8 @@ import math
 import time
 
 from .. import __version__, limits, ranges
-from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, START_LIQUID, SWITCH_RAMP, Cell, count_outcomes, matrices,
-                       run_envelope, target_json)  # fmt: skip
+from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, OUT_OF_REACH, START_LIQUID, SWITCH_RAMP, Cell, count_outcomes,
+                       matrices, out_of_reach, run_envelope, target_json)  # fmt: skip
 from ..errors import UserError
 from ..liquid import LiquidPreset, load_liquid
 from ..model import load_character
@@ -118,6 +118,8 @@ def run_envelope_command(args) -> tuple[dict, list[Cell]]:
         "target": target_json(),
         "cells_meeting_target": met,
         "falls": falls,
+        "cells_out_of_reach": len(out_of_reach(cells)),
+        "out_of_reach_friction_demand": OUT_OF_REACH,
         "cell_count": len(cells),
         "wall_seconds": wall,
         "warpwalk_version": __version__,
@@ -159,8 +161,11 @@ def format_envelope(report: dict, cells: list[Cell]) -> str:
                   "speed \\ level".ljust(12) + "".join(f"{h:g} m  ".rjust(width) for h in m["levels"]).rstrip()]  # fmt: skip
         for i, v in enumerate(m["speeds"]):
             lines.append((f"{v:g} m/s".ljust(12) + "".join(_entry(c).rjust(width) for c in grid[i])).rstrip())
+        far = [f"{c.speed:g} m/s at {c.level:g} m ({c.friction_demand:.2f})" for c in out_of_reach(grid.ravel())]
+        if far:
+            lines.append(f"out of reach (the drag needs more friction than the feet have, demand >= 1): {', '.join(far)}")
     lines += ["", f"{report['cells_meeting_target']}/{report['cell_count']} cells meet the target, "
-              f"{report['falls']} falls"]  # fmt: skip
+              f"{report['falls']} falls, {report['cells_out_of_reach']} out of reach"]  # fmt: skip
     if "plot" in report:
         lines.append(f"wrote {report['plot']}")
     return "\n".join(lines)
