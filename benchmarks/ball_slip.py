@@ -20,7 +20,7 @@ import argparse
 import numpy as np
 
 from warpwalk.balls import BallThrows
-from warpwalk.controller import load_controller
+from warpwalk.controller_arrays import load_controller
 from warpwalk.dynamics import forward_kinematics, momentum
 from warpwalk.liquid import LiquidSchedule
 from warpwalk.model import load_character

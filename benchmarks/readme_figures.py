@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 from threshold import GRID
-from warpwalk.controller import load_controller
+from warpwalk.controller_arrays import load_controller
 from warpwalk.liquid import LiquidSchedule
 from warpwalk.model import load_character
 from warpwalk.objective import BALANCE_PENALTY, SPEED_PENALTY

@@ -15,7 +15,8 @@ import itertools
 
 import numpy as np
 
-from warpwalk.controller import build_controller, load_controller_config
+from warpwalk.controller import load_controller_config
+from warpwalk.controller_arrays import build_controller
 from warpwalk.liquid import LiquidSchedule, load_liquid
 from warpwalk.model import load_character
 from warpwalk.walk import CommandSchedule, run_walks

@@ -73,7 +73,7 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
                 text = f"{err[i, j]:.2f} %\n{s:.1f} mm"
             if d["friction"][name][i, j] >= OUT_OF_REACH:
                 ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor="white", linewidth=0))
-                text += f"\nout of reach: friction x{d['friction'][name][i, j]:.2f}"
+                text += f"\nout of reach\nfriction x{d['friction'][name][i, j]:.2f}"
             ax.text(j, i, text, ha="center", va="center", fontsize=8, color="white",
                     bbox=dict(boxstyle="round,pad=0.15", facecolor="black", alpha=0.45, linewidth=0))  # fmt: skip
         ax.set_xticks(range(len(d["levels"])), [f"{h:g}" for h in d["levels"]])
@@ -86,7 +86,7 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
         ax.set_visible(False)
     fig.colorbar(image, ax=axes[:n].tolist(), label=f"|speed error| over the last {window:g} s [%]", extend="both")
     fig.suptitle(f"{title}: |speed error| and max stance slip per cell\nX: fell (limit: % of the time a torque asked "
-                 "for exceeds its limit); red frame: misses the target; hatched: out of reach, the drag of the standing pose "
-                 "at that speed needs more friction than the feet have")  # fmt: skip
+                 "for exceeds its limit); red frame: misses the target\nhatched: out of reach, the drag of the standing "
+                 "pose at that speed needs more friction than the feet have")  # fmt: skip
     save_figure(fig, path)
     return d
