@@ -13,7 +13,7 @@ import tomli_w
 import warp as wp
 
 from support.cli import assert_one_line_error, run_main
-from warpwalk.combine import SWING_ANKLE, combine
+from warpwalk.combine import CHECK_CELLS, SWING_ANKLE, combine, walk_cells
 from warpwalk.commands.options import options_named
 from warpwalk.controller import default_controller_path, load_controller_config
 from warpwalk.controller_arrays import load_controller
@@ -21,6 +21,7 @@ from warpwalk.errors import UserError
 from support import controller_probe as P
 from warpwalk.objective import OPTIMIZED_CURVES, parameter_names
 from warpwalk.runtime import DEVICE
+from warpwalk.liquid import LiquidSchedule
 from warpwalk.walk import CommandSchedule, run_walks
 
 LEVELS = (0.0, 0.25, 0.5)
@@ -222,3 +223,21 @@ def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys):
             np.testing.assert_allclose(got[before], own[before], rtol=0, atol=1e-12)
             assert after.sum() > 10 and (len(p) == 1 or before.sum() > 100)
             assert np.abs(got - own).max() > 0.01  # the rule changes the curve
+
+
+def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
+    """walk_cells: each cell's fall, speed error and per-second energy and drag (after the 2 s warm-up) are
+    run_walks' for that cell walked alone; the check grid holds 0.3-0.7 m/s x 0-1 m and cells off its keys."""
+    assert {(v, h) for v in (0.3, 0.5, 0.7) for h in (0.0, 0.25, 0.5, 0.75, 1.0)} < set(CHECK_CELLS)
+    assert any(v not in (0.3, 0.5, 0.7) and h not in (0.0, 0.25, 0.5, 0.75, 1.0) for v, h in CHECK_CELLS)
+    ctrl = load_controller(model)
+    cells = [(0.6, 0.35), (0.3, 0.0)]
+    rows = walk_cells(model, ctrl, cells, duration=3.0, window=1.0)
+    for (v, h), row in zip(cells, rows):
+        m = run_walks(model, ctrl, duration=3.0, window=1.0, commands=CommandSchedule.make(speed=v),
+                      liquid=LiquidSchedule.make(level=h)).metrics  # fmt: skip
+        assert (row["speed"], row["level"], row["fell"]) == (v, h, bool(m["fell"][0]))
+        assert row["speed_error"] == m["speed_error"][0] and row["max_slip_m"] == m["max_stance_slip"][0]
+        assert row["energy_per_s"] == pytest.approx(m["energy"][0] / 1.0, rel=1e-12)
+        assert row["drag_per_s"] == pytest.approx(m["drag"][0] / 1.0, rel=1e-12)
+    assert rows[1]["drag_per_s"] == 0.0 < rows[0]["drag_per_s"]  # no liquid on land

@@ -133,3 +133,27 @@ def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
     speeds, levels = sorted({v["speed"] for v in variants}), sorted({v["level"] for v in variants})
     return {"out": str(out), "base": str(base), "weights": list(weights), "variants": len(variants), "speeds": speeds,
             "levels": levels}  # fmt: skip
+
+
+# The combined controller's check (seed 7.4): its grid of (speed [m/s], level [m]) and cells between its keys
+GRID_SPEEDS = (0.3, 0.5, 0.7)
+GRID_LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
+BETWEEN = ((0.4, 0.6), (0.6, 0.35), (0.5, 0.1), (0.35, 0.9))
+CHECK_CELLS = tuple((v, h) for v in GRID_SPEEDS for h in GRID_LEVELS) + BETWEEN
+
+
+def walk_cells(model, controller: Controller, cells=CHECK_CELLS, duration: float = 60.0, window: float = 20.0) -> list[dict]:
+    """Each (speed [m/s], level [m]) cell walked ``duration`` seconds from standing in the seed's water, one
+    batch: ``fell``, ``speed_error`` (relative, over the last ``window`` seconds), ``energy_per_s`` and
+    ``drag_per_s`` [N m] (the objective's metrics per second after the warm-up), ``max_slip_m``."""
+    from .liquid import LiquidSchedule
+    from .walk import CommandSchedule, run_walks
+
+    res = run_walks(model, controller, duration=duration, window=window,
+                    commands=[CommandSchedule.make(speed=v) for v, _ in cells],
+                    liquid=[LiquidSchedule.make(level=h) for _, h in cells])  # fmt: skip
+    m = res.metrics
+    after = np.maximum(m["sim_seconds"] - controller.config.warmup, 1e-12)  # s of metrics
+    return [{"speed": v, "level": h, "fell": bool(m["fell"][i] or m["failed"][i]), "speed_error": float(m["speed_error"][i]),
+             "energy_per_s": float(m["energy"][i] / after[i]), "drag_per_s": float(m["drag"][i] / after[i]),
+             "max_slip_m": float(m["max_stance_slip"][i])} for i, (v, h) in enumerate(cells)]  # fmt: skip
