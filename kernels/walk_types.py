@@ -101,7 +101,7 @@ class ControllerArrays:
     ik_velocity_limit: f64  # bound of IK desired joint rates [rad/s]
     fall_height: f64  # pelvis height below which the character has fallen [m]
     fall_tilt_cos: f64  # cos of the torso tilt from vertical beyond which it has fallen
-    delta_max: f64  # |IPM offset| bound [m] (SPEC 0.09)
+    delta_max: f64  # |IPM offset| bound [m] (SPEC: 0.09)
     delta_rate: f64  # bound of the IPM offset's change in one step [m]
     curve_threshold: f64  # velocity-curve instability threshold (mean relative variation)
     curve_threshold_start: f64  # threshold until 5 stable steps in a row (at the start, after every unstable step)

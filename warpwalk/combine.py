@@ -27,9 +27,11 @@ from .controller import default_controller_path, load_controller_config
 from .controller_arrays import Controller, build_controller, load_controller
 from .errors import InputError, UserError
 from .files import atomic_path
+from .liquid import LiquidSchedule
 from .model import load_character
 from .objective import OPTIMIZED_CURVES
 from .replay import read_sweep_dir, shared_replay
+from .walk import CommandSchedule, run_walks
 
 DEFAULT_WEIGHTS = (3.0, 6.0, 1.0)
 SWING_ANKLE_LEVEL = 0.25  # m: the swing ankle of the levels at or above this is their mean
@@ -146,9 +148,6 @@ def walk_cells(model, controller: Controller, cells=CHECK_CELLS, duration: float
     """Each (speed [m/s], level [m]) cell walked ``duration`` seconds from standing in the seed's water, one
     batch: ``fell``, ``speed_error`` (relative, over the last ``window`` seconds), ``energy_per_s`` and
     ``drag_per_s`` [N m] (the objective's metrics per second after the warm-up), ``max_slip_m``."""
-    from .liquid import LiquidSchedule
-    from .walk import CommandSchedule, run_walks
-
     res = run_walks(model, controller, duration=duration, window=window,
                     commands=[CommandSchedule.make(speed=v) for v, _ in cells],
                     liquid=[LiquidSchedule.make(level=h) for _, h in cells])  # fmt: skip

@@ -94,7 +94,8 @@ def friction_demand(model: Model, grid) -> np.ndarray:
     lowest of the contact points'). An estimate of the mean drag a steady walk must push against (every
     point of a walker advances at the walk's mean speed; swinging adds to the drag, which grows as the
     speed squared): from 1 up, no steady walk at that speed exists whatever the controller, since the
-    only horizontal force that can balance the drag is the ground's friction."""
+    only horizontal force that can balance the drag is the ground's friction. Infinite where the liquid
+    carries the whole weight and there is drag."""
     n = len(grid)
     q = np.tile(standing_pose(model), (n, 1))
     qd = np.zeros((n, model.nv))
@@ -102,7 +103,9 @@ def friction_demand(model: Model, grid) -> np.ndarray:
     drag, _, buoyancy, _ = liquid_forces_about_com(model, q, qd, liquid_arrays(envelope_walks(grid)[1]))
     mu = float(model.contact_mu.numpy().min())
     weight = model.total_mass * float(np.linalg.norm(model.config.gravity))
-    return -drag[..., 2].sum(1) / (mu * (weight - buoyancy[..., 1].sum(1)))
+    resist, budget = -drag[..., 2].sum(1), mu * np.maximum(weight - buoyancy[..., 1].sum(1), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(budget > 0, resist / budget, np.where(resist > 0, np.inf, 0.0))
 
 
 OUT_OF_REACH = 1.0  # friction_demand from which a cell cannot be walked at steady state
