@@ -33,17 +33,18 @@ def knot_offset(speed: float, level: float, weights) -> float:
     return 0.1 * speed + 0.2 * level + 0.01 * weights[0]
 
 
-def write_sweep(d: Path, ctrl, cells, replay: dict | None = None) -> Path:
+def write_sweep(d: Path, ctrl, cells, replay: dict | None = None, fitness: float | None = None, shift: float = 0.0) -> Path:
     """A sweep directory with config.json and one best file per (speed, level, weights) of ``cells``
-    (with the objective's ``replay`` settings if given)."""
+    (with the objective's ``replay`` settings and ``fitness`` if given; ``shift`` added to every knot)."""
     (d / "best").mkdir(parents=True)
     names = parameter_names(ctrl)
     runs = []
     for speed, level, weights in cells:
         cell = {"name": f"r_L{level}_V{speed}_w{weights[0]}", "speed": speed, "level": level, "weights": weights}
         values = [ctrl.knot_value[ctrl.curve_names.index(n.split("[")[0]), int(n[:-1].split("[")[1])]
-                  + knot_offset(speed, level, weights) for n in names]  # fmt: skip
-        best = {"names": names, "values": values, "cell": cell, **({"replay": replay} if replay else {})}
+                  + knot_offset(speed, level, weights) + shift for n in names]  # fmt: skip
+        best = {"names": names, "values": values, "cell": cell, **({"replay": replay} if replay else {}),
+                **({"fitness": fitness} if fitness is not None else {})}  # fmt: skip
         (d / "best" / f"{cell['name']}.json").write_text(json.dumps(best))
         runs.append(cell)
     (d / "config.json").write_text(json.dumps({"runs": runs}))
@@ -83,6 +84,29 @@ def test_combined_controller_grid_and_swing_ankle_rule(model, ctrl, sweeps, tmp_
             np.testing.assert_allclose(values, expected, rtol=0, atol=1e-15)
 
 
+def test_a_passing_supplementary_run_replaces_a_penalized_one(ctrl, tmp_path):
+    """A cell in two sweeps: the run whose best passed the speed and balance tests is combined, whatever
+    the walks' duration; two passing runs, or none, are one error."""
+    slow = write_sweep(tmp_path / "slow", ctrl, [(0.3, h, F361) for h in LEVELS], fitness=5.0)
+    fast = write_sweep(tmp_path / "fast", ctrl, [(0.7, h, F361) for h in LEVELS], fitness=5.0)
+    (fast / "best" / "r_L0.5_V0.7_w3.0.json").write_text(json.dumps(
+        {**json.loads((fast / "best" / "r_L0.5_V0.7_w3.0.json").read_text()), "fitness": 1e10 + 5.0}))  # fmt: skip
+    deep = write_sweep(tmp_path / "deep", ctrl, [(0.7, 0.5, F361)], replay={"duration": 30.0, "warmup": 10.0},
+                       fitness=6.0, shift=0.05)  # fmt: skip
+    out = tmp_path / "c.toml"
+    combine([slow, fast, deep], out)
+    (v,) = [v for v in load_controller_config(out).variant if (v.speed, v.level) == (0.7, 0.5)]
+    i = ctrl.curve_names.index("STANCE_Knee.x")
+    np.testing.assert_allclose(v.knots["STANCE_Knee.x"], ctrl.knot_value[i, : ctrl.knot_count[i]]
+                               + knot_offset(0.7, 0.5, F361) + 0.05, rtol=0, atol=1e-15)  # fmt: skip
+    again = write_sweep(tmp_path / "again", ctrl, [(0.7, 0.5, F361)], fitness=7.0)
+    with pytest.raises(UserError, match=r"\(0.7 m/s, 0.5 m\) twice: .*passed the speed and balance tests$"):
+        combine([slow, fast, deep, again], tmp_path / "d.toml")
+    other = write_sweep(tmp_path / "other", ctrl, [(0.7, 0.5, F361)], replay={"manual_swing": False}, fitness=1.0)
+    with pytest.raises(UserError, match="replay settings differ .*one controller and swing mode"):
+        combine([slow, fast, other], tmp_path / "e.toml")
+
+
 def test_combined_controller_loads_and_walks(model, sweeps, tmp_path, capsys):
     out = tmp_path / "combined.toml"
     code, printed, _ = run_main(capsys, "combine", *sweeps, "--out", out, "--weights", "3,6,1")
@@ -119,7 +143,8 @@ def test_repeated_cells_and_bad_arguments(sweeps, tmp_path, capsys):
 
 def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
     """The sweep's evaluations walk with the manual swing trajectory (its curves are optimized): the
-    combined controller turns it on; runs of another controller or other settings are refused."""
+    combined controller turns it on; runs of another controller or swing mode are refused, runs of
+    other walks (duration) combine."""
     replay = {"controller": None, "duration": 2.0, "warmup": 1.0, "manual_swing": True}
     d = write_sweep(tmp_path / "manual", ctrl, [(0.5, h, F361) for h in LEVELS], replay)
     out = tmp_path / "combined.toml"
@@ -131,10 +156,13 @@ def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
     other = write_sweep(tmp_path / "other", ctrl, [(0.5, h, F361) for h in LEVELS], {**replay, "controller": "x.toml"})
     with pytest.raises(UserError, match=r"optimized on the controller x.toml; give it as --base"), options_named():
         combine([other], tmp_path / "c2.toml")
-    mixed = write_sweep(tmp_path / "mixed", ctrl, [(0.3, h, F361) for h in LEVELS], {**replay, "duration": 3.0})
+    mixed = write_sweep(tmp_path / "mixed", ctrl, [(0.3, h, F361) for h in LEVELS], {**replay, "manual_swing": False})
     with pytest.raises(UserError, match=r"replay settings differ"):
         combine([d, mixed], tmp_path / "c3.toml")
     assert not (tmp_path / "c2.toml").exists() and not (tmp_path / "c3.toml").exists()
+    longer = write_sweep(tmp_path / "longer", ctrl, [(0.3, h, F361) for h in LEVELS], {**replay, "duration": 3.0})
+    combine([d, longer], tmp_path / "c4.toml")  # other walks (duration, warm-up, liquid): the same controller
+    assert load_controller_config(tmp_path / "c4.toml").swing.manual
 
 
 def catmull_rom_ref(phases, values, x):
@@ -241,3 +269,4 @@ def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
         assert row["energy_per_s"] == pytest.approx(m["energy"][0] / 1.0, rel=1e-12)
         assert row["drag_per_s"] == pytest.approx(m["drag"][0] / 1.0, rel=1e-12)
     assert rows[1]["drag_per_s"] == 0.0 < rows[0]["drag_per_s"]  # no liquid on land
+

@@ -1,5 +1,6 @@
 """Gait traits (warpwalk.gait) against synthetic recordings built here with known traits, and on a real walk."""
 
+import importlib.util
 import json
 import math
 import subprocess
@@ -142,6 +143,37 @@ def test_paper_study_of_a_sweep(tiny_sweep, tmp_path):
     assert [(r["criterion"], r["level"]) for r in study["rows"]] == [
         ("f(3,6,1)", 0.0), ("f(3,6,1)", 0.5), ("default controller", 0.0), ("default controller", 0.5)]
     assert study["replay_mismatch"] < 1e-9 and study["missing"] == []
-    assert (tmp_path / "peak_height.png").stat().st_size > 0
+    assert (tmp_path / "peak_height.png").stat().st_size > 0 and (tmp_path / "swing_ankle.png").stat().st_size > 0
     table = (tmp_path / "study.md").read_text()
     assert table.count("| f(3,6,1) | t | 0.7 |") == 2
+    # swing-ankle knots: the decoded best values (the files name SWING_Ankle.x[j]) or the default's, and their
+    # spread about the mean of the levels >= 0.25 m (here only 0.5 m: distance 0 there)
+    files = {json.loads(f.read_text())["cell"]["level"]: json.loads(f.read_text()) for f in (tiny_sweep / "best").glob("*.json")}
+    for r in study["rows"][:2]:
+        named = {n: v for n, v in zip(files[r["level"]]["names"], files[r["level"]]["values"]) if n.startswith("SWING_Ankle.x")}
+        assert len(named) == len(r["swing_ankle"]) == 2
+        assert all(r["swing_ankle"][int(n[-2])] == v for n, v in named.items())
+    row = next(line for line in table.splitlines() if line.startswith("| f(3,6,1) | 0.7 | ("))
+    assert row.rstrip(" |").endswith("| 0.000")
+    # convergence per run, from the history: the best so far's generations and final value
+    history = [json.loads(line) for line in (tiny_sweep / "history.jsonl").read_text().splitlines()]
+    for c in study["convergence"]:
+        lines = [h for h in history if h["name"] == c["run"]]
+        assert c["generations"] == max(h["generation"] for h in lines) and c["best"] == lines[-1]["best"]
+        assert c["converged"] is None or c["passes"] <= c["converged"] <= c["generations"]
+
+
+def test_paper_study_chooses_the_passing_run_of_a_cell():
+    """paper_study.chosen: a (criterion, speed, level) in several sweeps shows its passing run, else the last."""
+    spec = importlib.util.spec_from_file_location("paper_study", Path(__file__).parents[1] / "benchmarks" / "paper_study.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    row = lambda crit, level, walks, result: {"criterion": crit, "speed": 0.7, "level": level, "walks": walks,  # noqa: E731
+                                              "outcome": result}  # fmt: skip
+    rows = [row("f(3,6,1)", 0.75, "10/2", "speed penalty"), row("f(3,6,1)", 0.5, "10/2", "no penalty"),
+            row("default controller", 0.75, "10/2", "not optimized"), row("f(3,6,1)", 0.75, "20/10", "no penalty"),
+            row("f(3,6,1)", 0.5, "20/10", "no penalty"), row("default controller", 0.75, "20/10", "not optimized"),
+            row("f(1,0,0)", 0.75, "20/10", "speed penalty")]  # fmt: skip
+    picked = {(r["criterion"], r["level"]): r["walks"] for r in study.chosen(rows)}
+    assert picked == {("f(3,6,1)", 0.75): "20/10", ("f(3,6,1)", 0.5): "10/2", ("default controller", 0.75): "20/10",
+                      ("f(1,0,0)", 0.75): "20/10"}  # fmt: skip

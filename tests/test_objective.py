@@ -83,6 +83,10 @@ def test_penalties():
     assert f(fell=[True], speed_error=[1.0]) == pytest.approx(10.0 + 1e10 + 1e15)
     assert f(failed=[True]) == np.inf  # the sweep's failed simulation
     assert f(speed_error=[np.nan]) == pytest.approx(10.0 + 1e10)  # no speed measured
+    # fell within the warm-up: no window, so no terms, no Delta and no speed: both penalties, not a failure
+    # (NaN here had read as a failed simulation: 1,086 of paper.toml's 32,000 evaluations)
+    early = f(fell=[True], speed_error=[np.nan], mean_delta=[np.nan], energy=[0.0], accel=[0.0], drag=[0.0])
+    assert early == 1e10 + 1e15 and O.outcome(early) == "balance penalty"
 
 
 def test_fitness_without_penalties_and_outcomes():
@@ -105,14 +109,17 @@ def test_parameter_units(ctrl):
 
 
 def test_a_walk_that_goes_non_finite_is_a_failed_simulation(model, ctrl):
-    # one knot NaN: the walk fails in its warm-up with all-zero metrics, which must not score 0
+    # one knot NaN: the walk fails in its warm-up with all-zero metrics, which must not score 0; a stance
+    # knee bent far back falls within the warm-up: a fall (both penalties), not a failed simulation
     names = O.parameter_names(ctrl)
     x0 = O.space({"duration": 3.0, "warmup": 2.0}, {})["x0"]
-    knots, params = ctrl.decode(names, np.stack([x0, np.where(np.arange(x0.size) == 0, np.nan, x0)]))
+    bent = np.where(np.array(names) == "STANCE_Knee.x[0]", -1.5, x0)
+    knots, params = ctrl.decode(names, np.stack([x0, np.where(np.arange(x0.size) == 0, np.nan, x0), bent]))
     m = ww.run_walks(model, ctrl, duration=3.0, knot_values=knots, params=params).metrics
-    assert list(m["failed"]) == [False, True]
+    assert list(m["failed"]) == [False, True, False] and m["fell"][2] and m["sim_seconds"][2] < 2.0
     fitness = O.objective_terms(m, (3.0, 6.0, 1.0), O.NORMS, 1.0)["fitness"]
     assert np.isfinite(fitness[0]) and fitness[1] == np.inf  # a finite walk scores, penalties and all
+    assert O.outcome(float(fitness[2])) == "balance penalty" and fitness[2] == 1e10 + 1e15
 
 
 def test_penalty_notes():

@@ -73,6 +73,14 @@ def test_shipped_sweeps_load():
     assert len(cells) == 20 and at == {((2.0, 8.0, 1.0), 0.7), ((3.0, 6.0, 1.0), 0.7), ((4.0, 5.0, 1.0), 0.7),
                                        ((3.0, 6.0, 1.0), 0.3)}  # fmt: skip
     assert {c["level"] for c in cells} == {0.0, 0.25, 0.5, 0.75, 1.0}
+    # the study's supplements: paper.toml's budget and normalization; 20 s walks at 0.75 and 1 m
+    paper = load_sweep(SWEEPS / "paper.toml")
+    norms = {k: v for k, v in paper.problem.items() if k.startswith("norm_")}
+    for name, duration, levels in (("paper_deep.toml", 20.0, {0.75, 1.0}), ("paper_criteria.toml", 10.0, {0.25, 0.5}),
+                                   ("paper_criteria_deep.toml", 20.0, {0.75})):
+        sweep = load_sweep(SWEEPS / name)
+        assert sweep.cma == paper.cma and {k: sweep.problem[k] for k in norms} == norms, name
+        assert sweep.problem["duration"] == duration and {c["level"] for c in expand_grid(sweep)} == levels, name
 
 
 def test_problem_defaults_to_the_walking_objective(tmp_path):

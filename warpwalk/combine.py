@@ -3,7 +3,9 @@
 From the best files of sweep runs with the chosen weights (default f(3,6,1), the seed's), one
 ``[[variant]]`` table per (desired speed, liquid level) holds the decoded knots of the curves the
 objective optimizes (``warpwalk.objective.OPTIMIZED_CURVES``), at the base controller's knot
-phases. The variants must form a full grid speeds x levels. The seed's two rules:
+phases. The variants must form a full grid speeds x levels; a cell run in several sweeps takes the run
+whose best walk passed the speed and balance tests (e.g. a supplementary sweep with longer walks where
+the first one's runs could not pass). The seed's two rules:
 
 - the swing ankle (``SWING_Ankle.x``) of every level >= SWING_ANKLE_LEVEL is the mean of its knots
   over those levels (per speed), applied here; the levels below keep their own;
@@ -12,7 +14,7 @@ phases. The variants must form a full grid speeds x levels. The seed's two rules
 
 The output is the base controller file's text followed by the variant tables, with the swing mode
 (``[swing] manual``) the runs were optimized in, written atomically after it has been loaded back as
-a controller. The runs must share their replay settings and have used the base controller.
+a controller. The runs must share their controller (the base) and swing mode.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from .errors import InputError, UserError
 from .files import atomic_path
 from .liquid import LiquidSchedule
 from .model import load_character
-from .objective import OPTIMIZED_CURVES
+from .objective import OPTIMIZED_CURVES, outcome
 from .replay import read_sweep_dir, shared_replay
 from .walk import CommandSchedule, run_walks
 
@@ -39,8 +41,10 @@ SWING_ANKLE = "SWING_Ankle.x"
 
 
 def _best_by_cell(dirs, weights) -> tuple[dict, set]:
-    """Best files of the runs with ``weights`` by (speed, level), and every (speed, level) of those runs."""
-    found, planned = {}, set()
+    """Best files of the runs with ``weights`` by (speed, level), and every (speed, level) of those runs.
+    A cell run in several directories takes the one run whose best walk passed the speed and balance
+    tests (a supplementary sweep's run replaces a penalized one); UserError if that is not exactly one."""
+    runs_of, planned = {}, set()
     for d in dirs:
         runs, best = read_sweep_dir(d)
         for cell in runs:
@@ -48,20 +52,22 @@ def _best_by_cell(dirs, weights) -> tuple[dict, set]:
                 continue
             key = (float(cell["speed"]), float(cell["level"]))
             planned.add(key)
-            if cell["name"] not in best:
-                continue
-            f = best[cell["name"]]
-            if key in found:
-                raise UserError(f"({key[0]:g} m/s, {key[1]:g} m) twice: {found[key].path} and {f.path}; "
-                                "combine one run per speed and level")  # fmt: skip
-            found[key] = f
+            if cell["name"] in best:
+                runs_of.setdefault(key, []).append(best[cell["name"]])
+    found = {}
+    for key, files in runs_of.items():
+        passing = [f for f in files if outcome(f.fitness) == "no penalty"]
+        if len(files) > 1 and len(passing) != 1:
+            raise UserError(f"({key[0]:g} m/s, {key[1]:g} m) twice: {files[0].path} and {files[1].path}; combine one "
+                            "run per speed and level, or one whose best walk passed the speed and balance tests")  # fmt: skip
+        found[key] = passing[0] if len(files) > 1 else files[0]
     return found, planned
 
 
 def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> tuple[list[dict], dict]:
     """The [[variant]] tables (speed [m/s], level [m], knots {curve: values}) of the runs with
-    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``; and the replay
-    settings those runs share."""
+    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``; and the controller and
+    swing mode those runs share (their walks' duration, warm-up and liquid may differ)."""
     found, planned = _best_by_cell(dirs, tuple(float(w) for w in weights))
     if not planned:
         raise UserError(f"no run with weights {_weights(weights)} in {', '.join(map(str, dirs))}")
@@ -82,7 +88,8 @@ def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> tuple[
                 k[ankle] = np.mean(deep, axis=0)
             values = {c: k[i, : ctrl.knot_count[i]].tolist() for c, i in curves}
             variants.append({"speed": s, "level": h, "knots": values})
-    return variants, shared_replay(list(found.values()), "combine the runs of one objective")
+    return variants, shared_replay(list(found.values()), "combine the runs of one controller and swing mode",
+                                   keys=("controller", "manual_swing"))
 
 
 def _same_file(a, b) -> bool:

@@ -164,7 +164,9 @@ def objective_terms(metrics: dict, weights, norms: dict, window: float) -> dict[
     Also the raw terms per second of the window, ``<metric>_per_s`` (``warpwalk calibrate`` averages them)."""
     raw = {f"{metric}_per_s": metrics[metric] / window for _, metric, _ in NORMED}
     normed = {term: raw[f"{metric}_per_s"] / norms[norm] for norm, metric, term in NORMED}
-    penalty = 1.0 + DELTA_FACTOR_WEIGHT * np.minimum(np.abs(metrics["mean_delta"]), SEED_DELTA_MAX) / SEED_DELTA_MAX
+    # no window (the walk fell within its warm-up): no Delta measured, factor 1; the fall is f_balance's
+    delta = np.nan_to_num(np.abs(metrics["mean_delta"]), nan=0.0)
+    penalty = 1.0 + DELTA_FACTOR_WEIGHT * np.minimum(delta, SEED_DELTA_MAX) / SEED_DELTA_MAX
     base = sum(w * normed[term] for w, (_, _, term) in zip(weights, NORMED)) * penalty
     # no measured speed (NaN: the walk failed or ended within its warm-up) misses the speed test
     speed = np.where(~(metrics["speed_error"] <= SPEED_TOLERANCE), SPEED_PENALTY, 0.0)

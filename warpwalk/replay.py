@@ -222,10 +222,10 @@ class Replay:
     wall_seconds: float
 
 
-def shared_replay(files: list[ParamsFile], advice: str) -> dict:
-    """The replay settings (DEFAULT_REPLAY filled in) all ``files`` share; UserError naming the first
-    file that differs, followed by ``advice``."""
-    settings = [{**DEFAULT_REPLAY, **f.replay} for f in files]
+def shared_replay(files: list[ParamsFile], advice: str, keys=None) -> dict:
+    """The replay settings (DEFAULT_REPLAY filled in; only ``keys`` if given) all ``files`` share;
+    UserError naming the first file that differs, followed by ``advice``."""
+    settings = [{k: v for k, v in {**DEFAULT_REPLAY, **f.replay}.items() if keys is None or k in keys} for f in files]
     for f, s in zip(files, settings):
         if s != settings[0]:
             raise UserError(f"{f.path}: replay settings differ from those of {files[0].path}; {advice}")

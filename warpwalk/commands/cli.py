@@ -287,7 +287,9 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("combine", help="assemble the combined controller from sweep runs", description=(
         "Write a controller file for the state combiner (SPEC 6.11): the base controller plus one [[variant]] "
         "table per (speed, level) with the optimized curves' knots of that run's best file. The runs with the "
-        "chosen weights must cover a full grid of speeds x levels, once each. The swing ankle of the levels "
+        "chosen weights must cover a full grid of speeds x levels, once each, or, where a cell was run in several "
+        "sweeps, once with a best walk that passed the speed and balance tests (their walks may differ in "
+        "duration and warm-up; controller and swing mode must be the same). The swing ankle of the levels "
         ">= 0.25 m is their mean (per speed), the levels below keep their own; the last pelvis-torso key "
         "follows the base's [combiner] rule. Walk with it: warpwalk walk --config CONTROLLER.toml."))  # fmt: skip
     c.add_argument("dirs", nargs="+", metavar="DIR", help="sweep output directories")
