@@ -270,3 +270,28 @@ def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
         assert row["drag_per_s"] == pytest.approx(m["drag"][0] / 1.0, rel=1e-12)
     assert rows[1]["drag_per_s"] == 0.0 < rows[0]["drag_per_s"]  # no liquid on land
 
+
+
+PAPER_COMBINED = Path(__file__).resolve().parents[1] / "configs" / "controller" / "paper_combined.toml"
+# cells of its check (speed [m/s], level [m]), keys of its grid and between them, where it walks; and where it does not
+PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35))
+PAPER_MISSES = ((0.3, 0.5), (0.3, 1.0), (0.5, 0.25))
+
+
+def _misses(model, cells) -> list[dict]:
+    """walk_cells of the shipped combined controller (60 s from standing in water) that miss the target:
+    a fall, or the speed off by more than 1 % over the last 20 s."""
+    assert set(cells) <= set(CHECK_CELLS)
+    rows = walk_cells(model, load_controller(model, PAPER_COMBINED), cells)
+    return [r for r in rows if r["fell"] or not r["speed_error"] <= 0.01]
+
+
+def test_the_shipped_combined_controller_walks_its_cells(model):
+    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study, docs/paper_study.md): no
+    fall and the speed within 1 % on grid keys and between them."""
+    assert _misses(model, PAPER_WALKS) == []
+
+
+@pytest.mark.xfail(strict=True, reason="the combined controller misses 3 of its 19 check cells (docs/paper_study.md)")
+def test_the_shipped_combined_controller_walks_every_check_cell(model):
+    assert _misses(model, PAPER_MISSES) == []
