@@ -271,7 +271,6 @@ def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
     assert rows[1]["drag_per_s"] == 0.0 < rows[0]["drag_per_s"]  # no liquid on land
 
 
-
 PAPER_COMBINED = Path(__file__).resolve().parents[1] / "configs" / "controller" / "paper_combined.toml"
 # cells of its check (speed [m/s], level [m]), keys of its grid and between them, where it walks; and where it does not
 PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35))

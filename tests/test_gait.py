@@ -168,8 +168,10 @@ def test_paper_study_chooses_the_passing_run_of_a_cell():
     spec = importlib.util.spec_from_file_location("paper_study", Path(__file__).parents[1] / "benchmarks" / "paper_study.py")
     study = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(study)
-    row = lambda crit, level, walks, result: {"criterion": crit, "speed": 0.7, "level": level, "walks": walks,  # noqa: E731
-                                              "outcome": result}  # fmt: skip
+
+    def row(crit, level, walks, result):
+        return {"criterion": crit, "speed": 0.7, "level": level, "walks": walks, "outcome": result}
+
     rows = [row("f(3,6,1)", 0.75, "10/2", "speed penalty"), row("f(3,6,1)", 0.5, "10/2", "no penalty"),
             row("default controller", 0.75, "10/2", "not optimized"), row("f(3,6,1)", 0.75, "20/10", "no penalty"),
             row("f(3,6,1)", 0.5, "20/10", "no penalty"), row("default controller", 0.75, "20/10", "not optimized"),
