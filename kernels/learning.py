@@ -17,7 +17,7 @@ from .walk_types import (
     ControllerStateArrays,
     MetricArrays,
 )
-from .walker import Walker, body_slide, foot_ground_force, joint_anchor, param
+from .walker import Walker, body_slide, foot_ground_force, in_window, joint_anchor, param
 
 wp.set_module_options({"enable_backward": False})
 
@@ -38,7 +38,7 @@ def ipm_offset_update(delta: f64, err: f64, prev_err: f64, kp: f64, kd: f64, del
 
 
 @wp.func
-def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, metrics: MetricArrays, t: f64):
+def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, metrics: MetricArrays, counted: bool):
     """Velocity-curve learning, instability detection and the IPM offset update (SPEC 6.10).
 
     Observed curve o_k: mean sagittal speed / V_d (coronal: m/s) near knot k.
@@ -50,7 +50,7 @@ def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateA
     rescaled by 1 / mean(o) and the coronal one shifted by V_c - (mean of the last two
     steps); e >= threshold: unstable (IPM for the whole next step); more than
     ``curve_reset_steps`` unstable steps in a row reset the curves. Delta follows a PD
-    on the step's mean speed error, changing by at most delta_rate per step, |Delta| <= delta_max. ``t``: time now [s].
+    on the step's mean speed error, changing by at most delta_rate per step, |Delta| <= delta_max. ``counted``: the step is in the metrics window.
 
     Reads: cs (observations, curves, counters), w.command. Writes: cs (curves, unstable, unstable_run,
     stable_steps, prev_coronal_mean, delta, prev_speed_error), metrics.unstable_steps.
@@ -112,7 +112,7 @@ def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateA
         cs.unstable[cid] = 1
         cs.unstable_run[cid] = cs.unstable_run[cid] + 1
         cs.stable_steps[cid] = 0
-        if t >= ctrl.warmup:
+        if counted:
             metrics.unstable_steps[cid] = metrics.unstable_steps[cid] + 1
         if cs.unstable_run[cid] > ctrl.curve_reset_steps:
             for k in range(CURVE_KNOTS):
@@ -159,7 +159,7 @@ def advance_phase(
         state.contact_slide[cid, j] = ZERO
     if cs.steps[cid] > 0:  # the first step starts from a standing pose
         metrics.max_stance_slip[cid] = wp.max(metrics.max_stance_slip[cid], slip)
-    end_of_step_learning(w, ctrl, cs, metrics, state.time[cid])
+    end_of_step_learning(w, ctrl, cs, metrics, in_window(ctrl, state.time[cid], model.timestep))
     # ---- swap
     new_stance = 1 - stance
     cs.stance[cid] = new_stance

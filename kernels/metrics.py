@@ -17,7 +17,7 @@ from .walk_types import (
     ControllerStateArrays,
     MetricArrays,
 )
-from .walker import Walker, center_of_mass, joint_anchor
+from .walker import Walker, center_of_mass, in_window, joint_anchor
 
 wp.set_module_options({"enable_backward": False})
 
@@ -134,7 +134,7 @@ def update_metrics(
     t = state.time[cid]
     dt = model.timestep
     fell = has_fallen(cid, ctrl, data)
-    counted = not fell and t >= ctrl.warmup
+    counted = not fell and in_window(ctrl, t - dt, dt)
     observed = ZERO
     if counted:
         observed = joint_acceleration(cid, data)

@@ -32,7 +32,7 @@ from .trajectories import compute_targets
 from .spatial import ZERO, f64
 from .types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from .walk_types import P_STEP_TIME, CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
-from .walker import make_walker, model_mass, param, set_stance
+from .walker import in_window, make_walker, model_mass, param, set_stance
 
 wp.set_module_options({"enable_backward": False})
 
@@ -65,7 +65,7 @@ def eval_walk_controller(
     cs.phase[cid] = w.phase + dt / param(cid, ctrl, P_STEP_TIME)
     acc = target_acceleration(w, ctrl, cs, cdata, dt)
     cdata.target_accel[cid] = ZERO
-    if state.time[cid] >= ctrl.warmup:
+    if in_window(ctrl, state.time[cid], dt):
         cdata.target_accel[cid] = acc
 
 

@@ -52,6 +52,14 @@ def param(cid: int, ctrl: ControllerArrays, k: int) -> f64:
 
 
 @wp.func
+def in_window(ctrl: ControllerArrays, t: f64, dt: f64) -> bool:
+    """Whether the step of ``dt`` [s] starting at time ``t`` [s] is in the metrics window: its index
+    round(t / dt) is at least round(warmup / dt), so that the rounding of the accumulated time
+    neither adds a step to the window nor drops one."""
+    return wp.round(t / dt) >= wp.round(ctrl.warmup / dt)
+
+
+@wp.func
 def joint_anchor(cid: int, model: ModelArrays, data: DataArrays, body: int) -> vec3:
     """World position of the joint between ``body`` and its parent [m]."""
     p = model.body_parent[body]

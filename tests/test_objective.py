@@ -62,6 +62,15 @@ def test_a_walk_within_its_warm_up_measures_no_speed(model, ctrl):
     assert np.isnan(m["mean_speed"][0]) and np.isnan(m["speed_error"][0]) and m["speed_window"][0] == 0.0
 
 
+@pytest.mark.parametrize("duration, warmup", [(20.0, 10.0), (6.0, 2.0), (3.3, 1.1)])
+def test_the_window_counts_every_step_after_the_warm_up_once(model, ctrl, duration, warmup):
+    """The metrics window holds exactly (duration - warmup) / dt steps, whether the accumulated time
+    lands just above the warm-up (10 s: it used to count one step more) or just below it (2 s)."""
+    m = ww.run_walks(model, ctrl, duration=duration, warmup=warmup, commands=W.CommandSchedule.make(speed=0.7)).metrics
+    steps = m["window_time"][0] / model.timestep
+    assert steps == pytest.approx(round((duration - warmup) / model.timestep), abs=1e-6)
+
+
 def test_objective_terms_by_hand():
     # window 2 s: every term is 1 per second of its norm: f_energ = 260 / (130 x 2) = 1, etc.
     t = O.objective_terms(metrics(), (3.0, 6.0, 1.0), NORMS, 2.0)

@@ -94,10 +94,10 @@ def probe_learning(
     time: f64,
     cid_offset: int,
 ):
-    """end_of_step_learning on the observations already in cs (commands at ``time``)."""
+    """end_of_step_learning on the observations already in cs (commands at ``time``; the window from the warm-up)."""
     cid = wp.tid() + cid_offset
     w = Walker()
     w.cid = cid
     w.stance = cs.stance[cid]
     w.command = cmd.knot_value[cid % cmd.knot_value.shape[0], 0]
-    end_of_step_learning(w, ctrl, cs, metrics, time)
+    end_of_step_learning(w, ctrl, cs, metrics, time >= ctrl.warmup)
