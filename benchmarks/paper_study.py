@@ -153,7 +153,7 @@ def markdown(study: dict) -> str:
            "the warm-up. "
            f"Replay against the best files' terms: largest relative difference {study['replay_mismatch']:.1e}"
            + (" (the replay walks as the sweep did)." if study["replay_mismatch"] <= REPLAY_TOLERANCE else
-              " (NOT the sweep's walks)."),
+              " (beyond 1e-9: this code or these walks are not the sweep's; docs/paper_study.md, Replay)."),
            f"{BASELINE}: its own knots, walked as the sweep walks (duration, warm-up, manual swing, liquid); "
            "outcome: the penalties of the best file's fitness.", ""]  # fmt: skip
     if study["missing"]:
