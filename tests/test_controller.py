@@ -371,7 +371,7 @@ class Learner:
         self.args = [ctrl.arrays, schedule_arrays(self.cmds, CommandArrays), self.cs, self.metrics]
         self.speed = speed
 
-    def step(self, sagittal_multiplier, coronal=None, mean_speed=None, t=10.0):
+    def step(self, sagittal_multiplier, coronal=None, mean_speed=None):
         obs = np.zeros((1, 20))
         obs[0, :10] = np.asarray(sagittal_multiplier) * self.speed
         obs[0, 10:] = 0.0 if coronal is None else coronal
@@ -380,7 +380,7 @@ class Learner:
         dur = 0.6
         self.cs.step_duration.assign(np.array([dur]))
         self.cs.step_speed_sum.assign(np.array([(self.speed if mean_speed is None else mean_speed) * dur]))
-        launch(P.probe_learning, 1, [*self.args, t])
+        launch(P.probe_learning, 1, [*self.args, 1])  # a step inside the metrics window
 
     @property
     def curve(self):

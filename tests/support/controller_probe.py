@@ -91,13 +91,14 @@ def probe_learning(
     cmd: CommandArrays,
     cs: ControllerStateArrays,
     metrics: MetricArrays,
-    time: f64,
+    counted: int,
     cid_offset: int,
 ):
-    """end_of_step_learning on the observations already in cs (commands at ``time``; the window from the warm-up)."""
+    """end_of_step_learning on the observations already in cs (commands: their first knot), the step in the
+    metrics window when ``counted`` is not 0."""
     cid = wp.tid() + cid_offset
     w = Walker()
     w.cid = cid
     w.stance = cs.stance[cid]
     w.command = cmd.knot_value[cid % cmd.knot_value.shape[0], 0]
-    end_of_step_learning(w, ctrl, cs, metrics, time >= ctrl.warmup)
+    end_of_step_learning(w, ctrl, cs, metrics, counted != 0)
