@@ -77,10 +77,13 @@ def test_shipped_sweeps_load():
     paper = load_sweep(SWEEPS / "paper.toml")
     norms = {k: v for k, v in paper.problem.items() if k.startswith("norm_")}
     for name, duration, levels in (("paper_deep.toml", 20.0, {0.75, 1.0}), ("paper_criteria.toml", 10.0, {0.25, 0.5}),
-                                   ("paper_criteria_deep.toml", 20.0, {0.75}), ("paper_prose_weights.toml", 10.0, {0.25, 0.5})):
+                                   ("paper_criteria_deep.toml", 20.0, {0.75}), ("paper_prose_weights.toml", 10.0, {0.25, 0.5}),
+                                   ("paper_mid.toml", 20.0, {0.0, 0.25, 0.5, 0.75, 1.0})):
         sweep = load_sweep(SWEEPS / name)
         assert sweep.cma == paper.cma and {k: sweep.problem[k] for k in norms} == norms, name
         assert sweep.problem["duration"] == duration and {c["level"] for c in expand_grid(sweep)} == levels, name
+    # the 0.5 m/s row of the combined controller: f(3,6,1) only
+    assert {(tuple(c["weights"]), c["speed"]) for c in expand_grid(load_sweep(SWEEPS / "paper_mid.toml"))} == {((3.0, 6.0, 1.0), 0.5)}
 
 
 def test_problem_defaults_to_the_walking_objective(tmp_path):
