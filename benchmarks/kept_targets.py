@@ -19,9 +19,11 @@ import argparse
 import json
 
 import numpy as np
+from ball_slip import FIRSTS, LEVELS, SPEED
 
 from warpwalk import objective
 from warpwalk.balls import BallThrows
+from warpwalk.combine import GRID_LEVELS, GRID_SPEEDS
 from warpwalk.controller import default_controller_path
 from warpwalk.controller_arrays import load_controller
 from warpwalk.liquid import LiquidSchedule, load_liquid
@@ -37,14 +39,20 @@ def _fell(m) -> np.ndarray:
     return np.asarray(m["fell"], bool) | np.asarray(m["failed"], bool)
 
 
+def _falls_slip_speed(m) -> dict:
+    """Falls, largest stance slip [mm] and largest speed error of the walks that stayed up."""
+    up = ~_fell(m)
+    return {"falls": int((~up).sum()), "of": len(up), "max_slip_mm": 1000 * float(m["max_stance_slip"].max()),
+            "max_speed_error": float(m["speed_error"][up].max()) if up.any() else None}  # fmt: skip
+
+
 def ball_hits(model, ctrl) -> dict:
-    cases = [(f, h) for h in (0.0, 0.5) for f in 4.0 + 0.07 * np.arange(8)]
-    m = run_walks(model, ctrl, duration=30.0, window=10.0, commands=CommandSchedule.make(speed=0.5),
+    """benchmarks/ball_slip.py's cases (tests/test_walking.py's), 30 s walks, speed over the last 10 s."""
+    cases = [(f, h) for h in LEVELS for f in FIRSTS]
+    m = run_walks(model, ctrl, duration=30.0, window=10.0, commands=CommandSchedule.make(speed=SPEED),
                   liquid=[LiquidSchedule.make(level=h) for _, h in cases],
                   balls=[BallThrows(count=3, first=f) for f, _ in cases]).metrics  # fmt: skip
-    up = ~_fell(m)
-    return {"falls": int((~up).sum()), "of": len(cases), "max_slip_mm": 1000 * float(m["max_stance_slip"].max()),
-            "max_speed_error": float(m["speed_error"][up].max()) if up.any() else None}  # fmt: skip
+    return _falls_slip_speed(m)
 
 
 def presets(model, ctrl) -> dict:
@@ -56,12 +64,10 @@ def presets(model, ctrl) -> dict:
 
 
 def water_grid(model, ctrl) -> dict:
-    cells = [(v, h) for v in (0.3, 0.5, 0.7) for h in (0.0, 0.25, 0.5, 0.75, 1.0)]
+    cells = [(v, h) for v in GRID_SPEEDS for h in GRID_LEVELS]
     m = run_walks(model, ctrl, duration=60.0, window=20.0, commands=[CommandSchedule.make(speed=v) for v, _ in cells],
                   liquid=[LiquidSchedule.make(level=h) for _, h in cells]).metrics  # fmt: skip
-    up = ~_fell(m)
-    return {"falls": int((~up).sum()), "of": len(cells), "max_slip_mm": 1000 * float(m["max_stance_slip"].max()),
-            "max_speed_error": float(m["speed_error"][up].max()) if up.any() else None}  # fmt: skip
+    return _falls_slip_speed(m)
 
 
 def sweep_robustness(path: str) -> dict:
