@@ -1,6 +1,7 @@
 """The combined controller against the default one (seed section 7.4): 60 s walks from standing in the
 seed's water at 0.3, 0.5, 0.7 m/s x levels 0-1 m and at cells between those keys, one batch per
-controller; per cell the fall, the speed error over the last 20 s, energy and drag per second.
+controller; per cell the fall, the speed error over the last 20 s, energy and drag per second. Then a
+denser grid (0.3-0.7 m/s in steps of 0.05 x nine levels 0-1 m), its misses listed.
 
     python benchmarks/combined_walks.py configs/controller/paper_combined.toml docs/paper_study/combined.md
 """
@@ -35,6 +36,20 @@ def table(combined: list[dict], default: list[dict]) -> str:
     return "\n".join(rows)
 
 
+DENSE = tuple((v, h) for v in (0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
+              for h in (0.0, 0.1, 0.25, 0.4, 0.5, 0.6, 0.75, 0.9, 1.0))  # fmt: skip
+
+
+def misses(rows: list[dict]) -> str:
+    """One line: how many cells walk within 1 % without a fall, and the others with their error or fall."""
+    bad = [r for r in rows if r["fell"] or not r["speed_error"] <= 0.01]
+    named = ", ".join(f"{r['speed']:g} m/s at {r['level']:g} m (" + ("fell" if r["fell"] else f"{100 * r['speed_error']:.1f} %")
+                      + ")" for r in bad)  # fmt: skip
+    slip = 1000 * max(r["max_slip_m"] for r in rows if not r["fell"])
+    return f"{len(rows) - len(bad)}/{len(rows)} within 1 % without a fall; largest slip of a walk {slip:.1f} mm" + (
+        f"; misses: {named}" if bad else "")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("controller", type=Path, help="the combined controller TOML (warpwalk combine)")
@@ -43,14 +58,17 @@ def main() -> None:
     p.add_argument("--window", type=float, default=20.0)
     a = p.parse_args()
     model = load_character()
-    runs = {name: walk_cells(model, load_controller(model, path), CHECK_CELLS, a.duration, a.window)
-            for name, path in (("combined", a.controller), ("default", None))}  # fmt: skip
+    ctrls = {"combined": load_controller(model, a.controller), "default": load_controller(model)}
+    runs = {name: walk_cells(model, c, CHECK_CELLS, a.duration, a.window) for name, c in ctrls.items()}
+    dense = {name: walk_cells(model, c, DENSE, a.duration, a.window) for name, c in ctrls.items()}
     m = measured_on()
     text = (f"{a.duration:g} s walks in the seed's water, speed over the last {a.window:g} s (warpwalk "
             f"{m['warpwalk_version']}, warp-lang {m['warp_version']}, {m['cpu']})\n\n"
-            + table(runs["combined"], runs["default"]) + "\n")  # fmt: skip
+            + table(runs["combined"], runs["default"]) + "\n\n"
+            + f"Dense grid, {len(DENSE)} cells (0.3-0.7 m/s in steps of 0.05 x levels 0, 0.1, 0.25, 0.4, 0.5, 0.6, 0.75, "
+            f"0.9, 1 m):\n\n- combined: {misses(dense['combined'])}\n- default: {misses(dense['default'])}\n")  # fmt: skip
     atomic_write_text(a.out, text)
-    atomic_write_text(a.out.with_suffix(".json"), jsonout.dumps({**runs, "measured_on": m}, indent=1))
+    atomic_write_text(a.out.with_suffix(".json"), jsonout.dumps({**runs, "dense": dense, "measured_on": m}, indent=1))
     print(text)
 
 

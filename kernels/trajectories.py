@@ -46,8 +46,9 @@ def variant_blend(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
 @wp.func
 def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     """Value of controller curve ``c`` at ``phase``: the candidate's curve, or with variants their
-    blend (variant_blend), in which every set's last pelvis-torso key is the seed's level rule
-    theta_d = slope h + intercept [rad] at the liquid level h now (its other keys stay the sets').
+    blend (variant_blend), in which, with the level rule on (back_comp >= 0), every set's last
+    pelvis-torso key is theta_d = slope h + intercept [rad] at the liquid level h now (its other keys
+    stay the sets').
     The spline is linear in its key values and the blend's weights sum to 1, so that is the blend
     plus (rule - the blended last key) times the last key's cardinal function."""
     if ctrl.variant_count == 0:

@@ -91,7 +91,7 @@ class ControllerArrays:
     variant_value: wp.array3d(dtype=f64)  # knot values (NS NL, nc, K)
     back_level_slope: f64  # last pelvis_torso.x knot = slope * level + intercept when variants exist [rad/m]
     back_level_intercept: f64  # [rad]
-    back_comp: int  # the pelvis_torso.x curve (-1: none)
+    back_comp: int  # the pelvis_torso.x curve the level rule sets (-1: none, or the rule off)
     back_basis: wp.array3d(dtype=f64)  # 1 at back_comp's last knot, else 0 (1, nc, K): that knot's cardinal function
     transition_phase: f64  # earliest phase for a foot-contact stance swap
     transition_force: f64  # swing-foot vertical ground force that swaps stance [N]

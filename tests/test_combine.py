@@ -1,6 +1,7 @@
-"""``warpwalk combine`` on hand-written sweep directories: the variant grid, the swing-ankle mean rule,
+"""``warpwalk combine`` on hand-written sweep directories: the variant grid, the seed's swing-ankle mean rule,
 the written controller (loads, walks), and one-line errors for missing or repeated cells; the kernels'
-state combiner with the seed's level rule for the pelvis-torso curve against a numpy reference."""
+state combiner with and without the seed's level rule for the pelvis-torso curve against a numpy reference;
+the shipped combined controller's walks."""
 
 from __future__ import annotations
 
@@ -64,20 +65,24 @@ def sweeps(tmp_path, ctrl):
     return slow, fast
 
 
-def test_combined_controller_grid_and_swing_ankle_rule(model, ctrl, sweeps, tmp_path):
-    """Every cell's optimized knots; the swing ankle at 0.25 and 0.5 m is their mean, at 0 m its own."""
+@pytest.mark.parametrize("seed_rules", [False, True], ids=["own sets", "seed rules"])
+def test_combined_controller_grid_and_swing_ankle_rule(model, ctrl, sweeps, tmp_path, seed_rules):
+    """Every cell's optimized knots; with the seed's rules the swing ankle at 0.25 and 0.5 m is their
+    mean, at 0 m its own, and the level rule is on; without them every set is its run's own."""
     out = tmp_path / "combined.toml"
-    summary = combine(sweeps, out)
+    summary = combine(sweeps, out, seed_rules=seed_rules)
     assert summary["variants"] == 6 and summary["speeds"] == [0.3, 0.7] and summary["levels"] == list(LEVELS)
     assert out.read_text().startswith(default_controller_path().read_text().rstrip("\n"))
-    variants = load_controller_config(out).variant
-    assert [(v.speed, v.level) for v in variants] == [(s, h) for s in (0.3, 0.7) for h in LEVELS]
-    for v in variants:
+    cfg = load_controller_config(out)
+    assert cfg.combiner.back_level_rule == seed_rules
+    assert (load_controller(model, out).arrays.back_comp == ctrl.curve_names.index(BACK)) == seed_rules
+    assert [(v.speed, v.level) for v in cfg.variant] == [(s, h) for s in (0.3, 0.7) for h in LEVELS]
+    for v in cfg.variant:
         assert set(v.knots) == set(OPTIMIZED_CURVES)
         for curve, values in v.knots.items():
             i = ctrl.curve_names.index(curve)
             default = ctrl.knot_value[i, : ctrl.knot_count[i]]
-            if curve == SWING_ANKLE and v.level >= 0.25:  # mean over the levels >= 0.25 m of this speed
+            if seed_rules and curve == SWING_ANKLE and v.level >= 0.25:  # mean over the levels >= 0.25 m
                 expected = default + np.mean([knot_offset(v.speed, h, F361) for h in (0.25, 0.5)])
             else:
                 expected = default + knot_offset(v.speed, v.level, F361)
@@ -139,6 +144,10 @@ def test_repeated_cells_and_bad_arguments(sweeps, tmp_path, capsys):
     assert_one_line_error(capsys, "not a sweep directory", "combine", tmp_path, "--out", out)
     combine([slow], out)
     assert_one_line_error(capsys, "already has [[variant]] tables", "combine", slow, "--out", out, "--base", out)
+    ruled = tmp_path / "ruled.toml"
+    ruled.write_text(default_controller_path().read_text() + "\n[combiner]\nback_level_slope = 0.3\n")
+    assert_one_line_error(capsys, "has a [combiner] table", "combine", slow, "--out", tmp_path / "r.toml", "--base", ruled)
+    assert not (tmp_path / "r.toml").exists()
 
 
 def test_combined_controller_keeps_the_runs_swing_mode(model, ctrl, tmp_path):
@@ -204,15 +213,19 @@ BACK = "pelvis_torso.x"
 BACK_KEYS = "[[0.0, -0.003098], [0.3, 0.02], [0.6, 0.05], [0.9, 0.01]]"  # a multi-key pelvis-torso curve
 
 
-@pytest.mark.parametrize("back_keys", [None, BACK_KEYS], ids=["one key", "four keys"])
-def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys):
+@pytest.mark.parametrize("back_keys,rule", [(None, True), (BACK_KEYS, True), (BACK_KEYS, False)],
+                         ids=["one key", "four keys", "rule off"])  # fmt: skip
+def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys, rule):
     """The kernels' combined curves against numpy (Catmull-Rom per set, SPEC 6.11's weights over speed
     and level); in every set the last pelvis-torso key is the seed's rule 0.4623 h - 0.0156 at the level
-    h now, its other keys stay the set's: before the third-last key the curve is the sets' own blend."""
+    h now, its other keys stay the set's: before the third-last key the curve is the sets' own blend.
+    With the rule off (``back_level_rule = false``) every curve is the sets' own blend."""
     speeds, levels = (0.3, 0.7), (0.0, 0.5, 1.0)
     base = default_controller_path().read_text()
     if back_keys:
         base = base.replace("knots = [[0.0, -0.003098]]", f"knots = {back_keys}", 1)
+    if not rule:
+        base += "\n[combiner]\nback_level_rule = false\n"
     path = tmp_path / "variants.toml"
     path.write_text(base)
     plain = load_controller(model, path)
@@ -239,12 +252,14 @@ def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys):
                 for b, wb in wl.items():
                     values = np.array(sets[speeds[a], levels[b]][curve])
                     own_blend += wa * wb * catmull_rom_ref(p, values, phase[q])
-                    if curve == BACK:
+                    if curve == BACK and rule:
                         values[-1] = 0.4623 * level[q] - 0.0156
                     blend += wa * wb * catmull_rom_ref(p, values, phase[q])
             own[q] = own_blend
             assert got[q] == pytest.approx(blend, abs=1e-12), (curve, speed[q], level[q], phase[q])
-        if curve == BACK:
+        if curve == BACK and not rule:
+            np.testing.assert_allclose(got, own, rtol=0, atol=1e-12)
+        elif curve == BACK:
             after = phase >= p[-1]  # the last key's value: the rule
             np.testing.assert_allclose(got[after], 0.4623 * level[after] - 0.0156, rtol=0, atol=1e-12)
             before = phase <= p[-3] if len(p) >= 3 else np.zeros(n, bool)
@@ -272,25 +287,22 @@ def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
 
 
 PAPER_COMBINED = Path(__file__).resolve().parents[1] / "configs" / "controller" / "paper_combined.toml"
-# cells of its check (speed [m/s], level [m]), keys of its grid and between them, where it walks; and where it does not
-PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35))
-PAPER_MISSES = ((0.3, 0.5), (0.3, 1.0), (0.5, 0.25))
-
-
-def _misses(model, cells) -> list[dict]:
-    """walk_cells of the shipped combined controller (60 s from standing in water) that miss the target:
-    a fall, or the speed off by more than 1 % over the last 20 s."""
-    assert set(cells) <= set(CHECK_CELLS)
-    rows = walk_cells(model, load_controller(model, PAPER_COMBINED), cells)
-    return [r for r in rows if r["fell"] or not r["speed_error"] <= 0.01]
+# cells of its check (speed [m/s], level [m]): keys of its grid, between them, and the three the seed's rules missed
+PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35), (0.3, 0.5), (0.3, 1.0), (0.5, 0.25))
 
 
 def test_the_shipped_combined_controller_walks_its_cells(model):
-    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study, docs/paper_study.md): no
-    fall and the speed within 1 % on grid keys and between them."""
-    assert _misses(model, PAPER_WALKS) == []
+    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study, docs/paper_study.md),
+    walked 60 s from standing in water: no fall and the speed within 1 % over the last 20 s, on grid keys,
+    between them, and where the seed's rules fall or run slow."""
+    assert set(PAPER_WALKS) <= set(CHECK_CELLS)
+    rows = walk_cells(model, load_controller(model, PAPER_COMBINED), PAPER_WALKS)
+    assert [r for r in rows if r["fell"] or not r["speed_error"] <= 0.01] == []
 
 
-@pytest.mark.xfail(strict=True, reason="the combined controller misses 3 of its 19 check cells (docs/paper_study.md)")
-def test_the_shipped_combined_controller_walks_every_check_cell(model):
-    assert _misses(model, PAPER_MISSES) == []
+def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
+    """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s (docs/paper_study)."""
+    study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
+    out = tmp_path / "combined.toml"
+    combine([study / "paper", study / "paper_deep"], out)
+    assert load_controller_config(out) == load_controller_config(PAPER_COMBINED)

@@ -5,7 +5,11 @@ From the best files of sweep runs with the chosen weights (default f(3,6,1), the
 objective optimizes (``warpwalk.objective.OPTIMIZED_CURVES``), at the base controller's knot
 phases. The variants must form a full grid speeds x levels; a cell run in several sweeps takes the run
 whose best walk passed the speed and balance tests (e.g. a supplementary sweep with longer walks where
-the first one's runs could not pass). The seed's two rules:
+the first one's runs could not pass).
+
+By default every set is its run's own (``[combiner] back_level_rule = false`` is written). With
+``seed_rules`` the seed's two rules replace parts of the sets (SPEC 6.11); on this project's study they
+break sets that walk on their own (docs/paper_study.md: 16 of 19 check cells walk with them, 19 without):
 
 - the swing ankle (``SWING_Ankle.x``) of every level >= SWING_ANKLE_LEVEL is the mean of its knots
   over those levels (per speed), applied here; the levels below keep their own;
@@ -64,10 +68,11 @@ def _best_by_cell(dirs, weights) -> tuple[dict, set]:
     return found, planned
 
 
-def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> tuple[list[dict], dict]:
+def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS, ankle_mean: bool = False) -> tuple[list[dict], dict]:
     """The [[variant]] tables (speed [m/s], level [m], knots {curve: values}) of the runs with
-    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl``; and the controller and
-    swing mode those runs share (their walks' duration, warm-up and liquid may differ)."""
+    ``weights`` in the sweep dirs, decoded with the base controller ``ctrl`` (with ``ankle_mean`` the
+    seed's swing-ankle mean over the levels >= SWING_ANKLE_LEVEL); and the controller and swing mode
+    those runs share (their walks' duration, warm-up and liquid may differ)."""
     found, planned = _best_by_cell(dirs, tuple(float(w) for w in weights))
     if not planned:
         raise UserError(f"no run with weights {_weights(weights)} in {', '.join(map(str, dirs))}")
@@ -84,7 +89,7 @@ def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS) -> tuple[
         deep = [knots[s, h][ankle] for h in levels if h >= SWING_ANKLE_LEVEL]
         for h in levels:
             k = knots[s, h].copy()
-            if h >= SWING_ANKLE_LEVEL:
+            if ankle_mean and h >= SWING_ANKLE_LEVEL:
                 k[ankle] = np.mean(deep, axis=0)
             values = {c: k[i, : ctrl.knot_count[i]].tolist() for c, i in curves}
             variants.append({"speed": s, "level": h, "knots": values})
@@ -114,9 +119,10 @@ def _weights(weights) -> str:
     return ",".join(f"{w:g}" for w in weights)
 
 
-def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
-    """Write the combined controller ``out`` (.toml) from the sweep dirs; returns a summary (out,
-    base, weights, speeds [m/s], levels [m], variants)."""
+def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None, seed_rules: bool = False) -> dict:
+    """Write the combined controller ``out`` (.toml) from the sweep dirs, each set its run's own or, with
+    ``seed_rules``, with the seed's swing-ankle mean and level rule; returns a summary (out, base,
+    weights, speeds [m/s], levels [m], variants)."""
     out = Path(out)
     if out.suffix != ".toml":
         raise UserError(f"{out}: a controller file's name must end in .toml")
@@ -124,18 +130,23 @@ def combine(dirs, out, weights=DEFAULT_WEIGHTS, base=None) -> dict:
     cfg = load_controller_config(base)
     if cfg.variant:
         raise UserError(f"{base}: already has [[variant]] tables; give a base controller without them")
+    if not seed_rules and re.search(r"^\[\s*combiner\s*\]", base.read_text(), re.M):
+        raise UserError(f"{base}: has a [combiner] table (the seed's level rule); combine it with --seed-rules, "
+                        "or give a base controller without one")  # fmt: skip
     model = load_character()
-    variants, replay = combined_variants(dirs, build_controller(model, cfg), weights)
+    variants, replay = combined_variants(dirs, build_controller(model, cfg), weights, ankle_mean=seed_rules)
     if not _same_file(replay["controller"] or default_controller_path(), base):
         raise InputError("the runs were optimized on the controller {used}; give it as {base} (not {given})",
                          used=replay["controller"] or default_controller_path(), given=base)  # fmt: skip
     manual = cfg.swing.manual if replay["manual_swing"] is None else replay["manual_swing"]
+    rules = (f"# {SWING_ANKLE} at the levels >= {SWING_ANKLE_LEVEL} m = its mean over them at each speed (the levels "
+             "below keep their own), the last pelvis-torso key by the [combiner] level rule (the seed's rules);\n"
+             if seed_rules else "# every set its run's own (the seed's rules not applied: [combiner] below);\n")  # fmt: skip
     header = (f"\n# Combined controller (SPEC 6.11), written by warpwalk combine from {', '.join(map(str, dirs))}: "
-              f"runs f({_weights(weights)}), the optimized curves' knots per (speed, level);\n"
-              f"# {SWING_ANKLE} at the levels >= {SWING_ANKLE_LEVEL} m = its mean over them at each speed "
-              f"(the levels below keep their own);\n"
+              f"runs f({_weights(weights)}), the optimized curves' knots per (speed, level);\n{rules}"
               f"# [swing] manual = {str(manual).lower()}, the swing mode the runs were optimized in.\n")  # fmt: skip
-    text = _with_swing_mode(base, manual).rstrip("\n") + "\n" + header + tomli_w.dumps({"variant": variants})
+    own = "" if seed_rules else "\n[combiner]\nback_level_rule = false  # each set keeps its own last pelvis-torso key\n\n"
+    text = _with_swing_mode(base, manual).rstrip("\n") + "\n" + header + own + tomli_w.dumps({"variant": variants})
     with atomic_path(out) as tmp:
         tmp.write_text(text)
         load_controller(model, tmp)  # the file must load as a controller

@@ -215,8 +215,10 @@ class VariantConfig:
 
 @dataclass(frozen=True)
 class CombinerConfig:
-    """The seed's rule for the combined controller: last pelvis_torso.x knot = slope * level + intercept."""
+    """The seed's level rule for the combined controller (SPEC 6.11): with variants, every set's last
+    pelvis_torso.x knot = slope * level + intercept; with the rule off each set keeps its own."""
 
+    back_level_rule: bool = True
     back_level_slope: float = 0.4623  # rad/m
     back_level_intercept: float = -0.0156  # rad
 

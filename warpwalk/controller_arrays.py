@@ -191,7 +191,7 @@ def _combiner_arrays(cfg: ControllerConfig, names, phase, value, count) -> dict:
             if len(knots) != count[c]:
                 raise UserError(f"controller {cfg.name!r}: variant curve {curve!r} needs {count[c]} knot values")
             vv[k, c, : count[c]] = knots
-    back = names.index("pelvis_torso.x") if "pelvis_torso.x" in names else -1
+    back = names.index("pelvis_torso.x") if cfg.combiner.back_level_rule and "pelvis_torso.x" in names else -1
     basis = np.zeros((1, *value.shape))
     if back >= 0:
         basis[0, back, count[back] - 1] = 1.0  # the key the level rule sets (SPEC 6.11)

@@ -108,7 +108,7 @@ def _cmd_plot(args) -> int:
 def _cmd_combine(args) -> int:
     from ..combine import combine
 
-    s = combine(args.dirs, args.out, weights=args.weights, base=args.base)
+    s = combine(args.dirs, args.out, weights=args.weights, base=args.base, seed_rules=args.seed_rules)
     grid = f"speeds {', '.join(map(str, s['speeds']))} m/s x levels {', '.join(map(str, s['levels']))} m"
     print(f"wrote {s['out']}: {s['variants']} variants ({grid})")
     return 0
@@ -289,14 +289,16 @@ def build_parser() -> argparse.ArgumentParser:
         "table per (speed, level) with the optimized curves' knots of that run's best file. The runs with the "
         "chosen weights must cover a full grid of speeds x levels, once each, or, where a cell was run in several "
         "sweeps, once with a best walk that passed the speed and balance tests (their walks may differ in "
-        "duration and warm-up; controller and swing mode must be the same). The swing ankle of the levels "
-        ">= 0.25 m is their mean (per speed), the levels below keep their own; the last pelvis-torso key "
-        "follows the base's [combiner] rule. Walk with it: warpwalk walk --config CONTROLLER.toml."))  # fmt: skip
+        "duration and warm-up; controller and swing mode must be the same). Each set is its run's own unless "
+        "--seed-rules is given. Walk with it: warpwalk walk --config CONTROLLER.toml."))  # fmt: skip
     c.add_argument("dirs", nargs="+", metavar="DIR", help="sweep output directories")
     c.add_argument("--out", required=True, metavar="CONTROLLER.toml", help="output controller file")
     c.add_argument("--weights", type=_weights, default=(3.0, 6.0, 1.0), metavar="A,B,C",
                    help="objective weights of the runs to combine (default 3,6,1)")  # fmt: skip
     c.add_argument("--base", metavar="F", help="base controller TOML (default: configs/controller/walk.toml)")
+    c.add_argument("--seed-rules", action="store_true", help="apply the seed's two rules (SPEC 6.11): the swing "
+                   "ankle of the levels >= 0.25 m their mean per speed, the last pelvis-torso key 0.4623 h - 0.0156 "
+                   "rad (on this project's study 16 of 19 check cells walk with them, 19 without: docs/paper_study.md)")  # fmt: skip
     c.set_defaults(func=_cmd_combine)
 
     k = sub.add_parser("calibrate", help="normalization constants of the objective (seed's procedure)", description=(
