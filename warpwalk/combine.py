@@ -9,7 +9,7 @@ the first one's runs could not pass).
 
 By default every set is its run's own (``[combiner] back_level_rule = false`` is written). With
 ``seed_rules`` the seed's two rules replace parts of the sets (SPEC 6.11); on this project's study they
-break sets that walk on their own (docs/paper_study.md: 16 of 19 check cells walk with them, 19 without):
+break sets that walk on their own (docs/paper_study.md):
 
 - the swing ankle (``SWING_Ankle.x``) of every level >= SWING_ANKLE_LEVEL is the mean of its knots
   over those levels (per speed), applied here; the levels below keep their own;

@@ -298,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--base", metavar="F", help="base controller TOML (default: configs/controller/walk.toml)")
     c.add_argument("--seed-rules", action="store_true", help="apply the seed's two rules (SPEC 6.11): the swing "
                    "ankle of the levels >= 0.25 m their mean per speed, the last pelvis-torso key 0.4623 h - 0.0156 "
-                   "rad (on this project's study 16 of 19 check cells walk with them, 19 without: docs/paper_study.md)")  # fmt: skip
+                   "rad (docs/paper_study.md measures the combined controller with and without them)")  # fmt: skip
     c.set_defaults(func=_cmd_combine)
 
     k = sub.add_parser("calibrate", help="normalization constants of the objective (seed's procedure)", description=(
