@@ -18,7 +18,7 @@ from warpwalk.commands import cli
 from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_sweep
 from warpwalk.objective import NORMED, NORMS
 from warpwalk.replay import read_sweep_dir
-from warpwalk.sweep import HISTORY, expand_grid, load_sweep
+from warpwalk.sweep import HISTORY, expand_grid, load_sweep, parse_sweep
 
 # 2 levels x 3 single criteria = 6 runs x 4 candidates x 1 generation of 1.5 s walks
 SWEEP = tiny_sweep_toml(levels=(0.25, 0.5), duration=1.5)
@@ -88,3 +88,18 @@ def test_resume_and_refusals(calibration, capsys):
     assert code == 0 and printed.endswith(f"wrote {out / NORMS_FILE}\n") and "norm_energy = " in printed
     assert (out / HISTORY).read_bytes() == before[out / HISTORY]
     assert (out / NORMS_FILE).read_bytes() == before[out / NORMS_FILE]
+
+
+def test_the_committed_calibration_of_the_seed_study():
+    """docs/paper_study/calibration (warpwalk calibrate of configs/sweeps/paper.toml at its 100 generations):
+    its norms.toml is calibration_norms of its best files, one run per single criterion and cell of the sweep."""
+    from pathlib import Path
+
+    from warpwalk.calibrate import calibration_norms
+
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "paper_study" / "calibration"
+    norms = tomllib.loads((d / NORMS_FILE).read_text())
+    assert calibration_norms(d)["norms"] == norms and set(norms) == set(NORMS)
+    derived = parse_sweep(tomllib.loads(calibration_sweep(root / "configs" / "sweeps" / "paper.toml", 100, "paper.toml")), "t")
+    assert load_sweep(d / CALIBRATION) == derived and len(expand_grid(derived)) == 28
