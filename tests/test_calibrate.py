@@ -8,6 +8,7 @@ import io
 import json
 import os
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ import pytest
 from support.cli import assert_one_line_error, run_main
 from support.sweeps import tiny_sweep_toml
 from warpwalk.commands import cli
-from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_sweep
+from warpwalk.calibrate import CALIBRATION, NORMS_FILE, UNIT_WEIGHTS, calibration_norms, calibration_sweep
 from warpwalk.objective import NORMED, NORMS
 from warpwalk.replay import read_sweep_dir
 from warpwalk.sweep import HISTORY, expand_grid, load_sweep, parse_sweep
@@ -93,10 +94,6 @@ def test_resume_and_refusals(calibration, capsys):
 def test_the_committed_calibration_of_the_seed_study():
     """docs/paper_study/calibration (warpwalk calibrate of configs/sweeps/paper.toml at its 100 generations):
     its norms.toml is calibration_norms of its best files, one run per single criterion and cell of the sweep."""
-    from pathlib import Path
-
-    from warpwalk.calibrate import calibration_norms
-
     root = Path(__file__).resolve().parents[1]
     d = root / "docs" / "paper_study" / "calibration"
     norms = tomllib.loads((d / NORMS_FILE).read_text())
