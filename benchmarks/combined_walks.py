@@ -19,6 +19,11 @@ from warpwalk.model import load_character
 from warpwalk.provenance import measured_on
 
 
+def meets_target(r: dict) -> bool:
+    """No fall and the speed within 1 % over the window."""
+    return not r["fell"] and r["speed_error"] <= 0.01
+
+
 def table(combined: list[dict], default: list[dict]) -> str:
     """Markdown: one row per cell, the combined controller's figures then the default's."""
     def cell(r):
@@ -30,7 +35,7 @@ def table(combined: list[dict], default: list[dict]) -> str:
             "| default: speed error [%] | energy/s [N m] | drag/s [N m] | slip [mm] |")
     rows = [head, "|---:|---:|" + "---:|" * 8]
     rows += [f"| {c['speed']:g} | {c['level']:g} | {cell(c)} | {cell(d)} |" for c, d in zip(combined, default)]
-    ok = sum(not c["fell"] and c["speed_error"] <= 0.01 for c in combined)
+    ok = sum(map(meets_target, combined))
     rows.append(f"\ncombined: {ok}/{len(combined)} cells without a fall and within 1 %; "
                 f"falls {sum(c['fell'] for c in combined)} (default: {sum(d['fell'] for d in default)})")  # fmt: skip
     return "\n".join(rows)
@@ -42,7 +47,7 @@ DENSE = tuple((v, h) for v in (0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
 
 def misses(rows: list[dict]) -> str:
     """One line: how many cells walk within 1 % without a fall, and the others with their error or fall."""
-    bad = [r for r in rows if r["fell"] or not r["speed_error"] <= 0.01]
+    bad = [r for r in rows if not meets_target(r)]
     named = ", ".join(f"{r['speed']:g} m/s at {r['level']:g} m (" + ("fell" if r["fell"] else f"{100 * r['speed_error']:.1f} %")
                       + ")" for r in bad)  # fmt: skip
     slip = 1000 * max(r["max_slip_m"] for r in rows if not r["fell"])

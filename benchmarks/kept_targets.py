@@ -26,11 +26,11 @@ from warpwalk.balls import BallThrows
 from warpwalk.combine import GRID_LEVELS, GRID_SPEEDS
 from warpwalk.controller import default_controller_path
 from warpwalk.controller_arrays import load_controller
-from warpwalk.liquid import LiquidSchedule, load_liquid
+from warpwalk.liquid import LiquidSchedule, liquid_presets_dir, load_liquid
 from warpwalk.model import load_character
 from warpwalk.walk import CommandSchedule, run_walks
 
-PRESETS = ("water", "sea_water", "brine", "olive_oil", "maple_syrup", "glycerol", "honey")
+PRESETS = tuple(sorted(f.stem for f in liquid_presets_dir().glob("*.toml")))  # every shipped preset
 PERTURBATIONS = 32
 STEP = 0.05  # quick.toml's sigma0 [rad or m per knot]
 

@@ -86,11 +86,12 @@ def combined_variants(dirs, ctrl: Controller, weights=DEFAULT_WEIGHTS, ankle_mea
     curves = [(c, ctrl.curve_names.index(c)) for c in OPTIMIZED_CURVES]
     variants = []
     for s in speeds:
-        deep = [knots[s, h][ankle] for h in levels if h >= SWING_ANKLE_LEVEL]
+        if ankle_mean:
+            deep = np.mean([knots[s, h][ankle] for h in levels if h >= SWING_ANKLE_LEVEL], axis=0)
         for h in levels:
             k = knots[s, h].copy()
             if ankle_mean and h >= SWING_ANKLE_LEVEL:
-                k[ankle] = np.mean(deep, axis=0)
+                k[ankle] = deep
             values = {c: k[i, : ctrl.knot_count[i]].tolist() for c, i in curves}
             variants.append({"speed": s, "level": h, "knots": values})
     return variants, shared_replay(list(found.values()), "combine the runs of one controller and swing mode",
