@@ -10,6 +10,7 @@ from .walk_types import (
     P_IPM_CORONAL,
     P_IPM_SAGITTAL,
     P_IPM_SHORTENING,
+    P_STEP_NARROWING,
     P_STEP_TIME,
     P_SWING_PLANE,
     ROLE_STANCE_ANKLE,
@@ -32,6 +33,17 @@ MANUAL_SLEW_STEPS = wp.constant(f64(0.1))  # manual/IPM switch slewed over this 
 
 
 @wp.func
+def drag_narrowing(w: Walker, ctrl: ControllerArrays) -> f64:
+    """Factor in (0, 1] of the step width: 1 / (1 + s^4), s the step-averaged sagittal drag over the
+    apparent weight in units of ``liquid.narrowing_drag`` (1 where that is 0)."""
+    halving = param(w.cid, ctrl, P_STEP_NARROWING)
+    if halving <= ZERO:
+        return ONE
+    s = wp.abs(wp.quat_rotate_inv(w.char_rot, w.drag_accel)[2]) / (wp.max(w.g_eff, f64(1.0e-9)) * halving)
+    return ONE / (ONE + (s * s) * (s * s))
+
+
+@wp.func
 def swing_ankle_target(
     w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, phase: f64, com: vec3, hip: vec3, stance_foot_y: f64,
 ):  # fmt: skip
@@ -39,7 +51,8 @@ def swing_ankle_target(
     and the desired coronal COM offset from the stance foot [m].
 
     IPM (character frame, relative to the COM): sagittal f_s d(v_z) - V_d / s + Delta,
-    coronal f_c d(v_x) blended toward half the step width; each bounded by
+    coronal f_c d(v_x) blended toward half the step width (narrowed by drag_narrowing while the
+    coronal speed is calm); each bounded by
     step_limit * leg_length. Manual: offsets ahead of / outward of the swing hip.
     Both ends of the horizontal blend (see swing_blend) are offsets from the current COM in
     the character frame (Cartwheel-3D's initialStep and IPM step), so the foot is placed
@@ -54,10 +67,12 @@ def swing_ankle_target(
     sz = wp.clamp(sz + cs.delta[cid], -lim, lim)
     sx = param(cid, ctrl, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
     # step width (after Cartwheel's adjustCoronalStepLocation): while the coronal speed is near its
-    # command, place the foot half the width outward of the COM and keep the COM there
+    # command, place the foot half the width outward of the COM and keep the COM there; narrowed as
+    # the liquid's drag grows (its yaw moment about the stance foot grows with the width)
     half_width = HALF * w.command[2] * w.side
+    narrow = half_width * drag_narrowing(w, ctrl)
     calm = ONE - wp.clamp((wp.abs(w.v[0] - w.command[1]) - CALM_SPEED_ERROR) / CALM_SPEED_BAND, ZERO, ONE)
-    sx = wp.clamp(calm * half_width + (ONE - calm) * (sx + half_width), -lim, lim)
+    sx = wp.clamp(calm * narrow + (ONE - calm) * (sx + half_width), -lim, lim)
     ipm = com + wp.quat_rotate(w.char_rot, vec3(sx, ZERO, sz))
     off = vec3(
         w.side * curve(w, ctrl, ctrl.swing_coronal_comp, phase), ZERO, curve(w, ctrl, ctrl.swing_sagittal_comp, phase)
@@ -67,7 +82,7 @@ def swing_ankle_target(
     # the start position moves with the COM: its offset from the COM at the start of the step
     start = com + wp.quat_rotate(w.char_rot, cs.swing_start[cid])
     p = swing_blend(phase, start, mw * manual + (ONE - mw) * ipm)
-    return vec3(p[0], curve(w, ctrl, ctrl.swing_height_comp, phase), p[2]), calm * half_width
+    return vec3(p[0], curve(w, ctrl, ctrl.swing_height_comp, phase), p[2]), calm * narrow
 
 
 @wp.func

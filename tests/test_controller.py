@@ -161,6 +161,33 @@ def test_drag_compensation_is_minus_the_drag_generalized_force(model, ctrl, stan
         assert tau[d] - base[d] == pytest.approx(expected, rel=1e-6, abs=1e-6), model.dof_names[d]
 
 
+@pytest.mark.parametrize("halving", [0.0, 0.1, 0.25])
+def test_step_width_narrowing_follows_the_sagittal_drag(ctrl, halving):
+    # 1 / (1 + s^4), s = |sagittal drag per unit mass| / (g_eff * liquid.narrowing_drag), the sagittal axis
+    # being the character frame's z (its heading about the vertical); the coronal drag does not narrow
+    rng = np.random.default_rng(7)
+    n = 64
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    drag = np.stack([rng.normal(0, 1.5, n), np.zeros(n), rng.normal(0, 1.5, n)], 1)
+    drag[:8] = rng.normal(0, 1.5, (8, 1)) * np.stack([np.cos(yaw[:8]), np.zeros(8), -np.sin(yaw[:8])], 1)  # coronal only
+    g = rng.uniform(5.0, 9.81, n)
+    yaw[8], drag[8] = 0.0, [0.3, 0.0, -g[8] * halving]  # the drag that halves the width
+    heading = np.stack([np.zeros(n), np.sin(yaw / 2), np.zeros(n), np.cos(yaw / 2)], 1)  # x y z w
+    params = ctrl.params.copy()
+    params[PARAM_NAMES.index("liquid.narrowing_drag")] = halving
+    out = wp.zeros(n, dtype=f64, device=DEVICE)
+    args = [ctrl.candidates(params=params[None]), wp.array(heading, dtype=wp.quatd, device=DEVICE),
+            wp.array(drag, dtype=wp.vec3d, device=DEVICE), wp.array(g, dtype=f64, device=DEVICE), out]  # fmt: skip
+    wp.launch(P.probe_drag_narrowing, dim=n, inputs=args, device=DEVICE)
+    forward = np.stack([np.sin(yaw), np.zeros(n), np.cos(yaw)], 1)  # the character frame's z in the world
+    sagittal = np.abs((drag * forward).sum(1))
+    expected = np.ones(n) if halving == 0 else 1.0 / (1.0 + (sagittal / (g * halving)) ** 4)
+    np.testing.assert_allclose(out.numpy(), expected, rtol=1e-12)
+    if halving > 0:
+        assert np.all(out.numpy()[:8] == 1.0) and out.numpy()[8] == pytest.approx(0.5, rel=1e-12)
+        assert out.numpy().min() < 0.1  # the cases reach narrow steps
+
+
 def test_virtual_force_is_weighted_chain_jacobian(model, ctrl):
     # tau_k = d(F . W)/dq_k with the stance foot held still, W = P_4 + (1/M) sum_i (P_{i-1} - P_i) M_i
     stance, force = 0, np.array([30.0, 0.0, 45.0])

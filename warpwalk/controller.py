@@ -52,6 +52,7 @@ PARAMS = (
     ("learning.delta_kd", lambda c: c.learning.delta_kd),
     ("liquid.drag_compensation", lambda c: c.liquid.drag_compensation),
     ("liquid.drag_feedforward", lambda c: c.liquid.drag_feedforward),
+    ("liquid.narrowing_drag", lambda c: c.liquid.narrowing_drag),
 
 )
 PARAM_NAMES = [n for n, _ in PARAMS]
@@ -169,6 +170,7 @@ class StanceHipConfig:
 class LiquidCompensationConfig:
     drag_compensation: float = 0.0  # fraction of a non-stance link's drag its joints compensate
     drag_feedforward: float = 0.0  # fraction of the whole body's sagittal drag added to the virtual force
+    narrowing_drag: float = 0.0  # step-averaged sagittal drag / apparent weight at which the step width halves (0: never narrowed)
 
 
 @dataclass(frozen=True)

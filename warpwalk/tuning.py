@@ -44,6 +44,7 @@ TUNED_PARAMS = (
     ("learning.delta_kd", 0.0, 0.1),
     ("liquid.drag_compensation", 0.0, 1.5),
     ("liquid.drag_feedforward", 0.0, 1.0),
+    ("liquid.narrowing_drag", 0.0, 0.3),
 )
 # (curve, lower, upper) for every knot value of the curve
 TUNED_CURVES = (

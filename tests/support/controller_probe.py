@@ -6,7 +6,7 @@ from warpwalk.kernels.controller import catmull_rom
 from warpwalk.kernels.learning import end_of_step_learning
 from warpwalk.kernels.spatial import f64, quat, vec3
 from warpwalk.kernels.step import begin_step
-from warpwalk.kernels.swing import leg_ik
+from warpwalk.kernels.swing import drag_narrowing, leg_ik
 from warpwalk.kernels.torques import add_gravity_compensation, add_virtual_force, apply_stance_hip_rule, joint_torques_to_tau
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
@@ -42,6 +42,21 @@ def probe_controller_curve(
     w.command = wp.vec4d(speed[i], f64(0.0), f64(0.0), f64(0.0))
     w.level = level[i]
     out[i] = curve(w, ctrl, c, phase[i])
+
+
+@wp.kernel
+def probe_drag_narrowing(
+    ctrl: ControllerArrays, heading: wp.array(dtype=quat), drag_accel: wp.array(dtype=vec3), g_eff: wp.array(dtype=f64),
+    out: wp.array(dtype=f64),
+):  # fmt: skip
+    """drag_narrowing for each (character frame, step-averaged drag per unit mass [m/s^2], apparent gravity [m/s^2])."""
+    i = wp.tid()
+    w = Walker()
+    w.cid = 0
+    w.char_rot = heading[i]
+    w.drag_accel = drag_accel[i]
+    w.g_eff = g_eff[i]
+    out[i] = drag_narrowing(w, ctrl)
 
 
 @wp.kernel
