@@ -15,6 +15,7 @@ from .walk_types import (
     P_DRAG_COMPENSATION,
     P_HIP_DAMPING,
     P_HIP_MAX_TWIST,
+    P_PELVIS_DRAG_PITCH,
     P_VF_ANKLE_MAX,
     P_VF_CORONAL_POS,
     P_VF_CORONAL_VEL,
@@ -157,11 +158,20 @@ def add_virtual_force(
 
 
 @wp.func
+def pelvis_drag_pitch(w: Walker, ctrl: ControllerArrays) -> f64:
+    """Turn of the pelvis's pitch target about the character frame's x axis [rad]: ``liquid.pelvis_drag_pitch``
+    times atan(a_z / g_eff), a_z the step-averaged drag per unit mass along the heading (negative against
+    the walk), so that the pelvis pitches back by the angle whose tangent is drag over apparent weight."""
+    a = wp.quat_rotate_inv(w.char_rot, w.drag_accel)[2]
+    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(a / wp.max(w.g_eff, f64(1.0e-9)))
+
+
+@wp.func
 def apply_stance_hip_rule(
     w: Walker, model: ModelArrays, ctrl: ControllerArrays, cdata: ControllerDataArrays, data: DataArrays, hip_vf: vec3
 ) -> vec3:  # fmt: skip
     """SIMBICON: the hips make the net torque on the pelvis equal the pelvis PD torque toward its
-    target (trajectory in the heading-turned character frame). The makeup torque
+    target (trajectory in the heading-turned character frame, its pitch turned by pelvis_drag_pitch). The makeup torque
     -T_pelvis - sum of the pelvis joints goes to the stance and swing hips in the ratio of the
     vertical ground forces on the two feet (Cartwheel's computeHipTorques; all to the stance hip
     while neither foot touches), so a foot that has just landed takes its torque as it takes
@@ -184,7 +194,8 @@ def apply_stance_hip_rule(
     pelvis_rot = data.body_rot[cid, 0]
     omega_pelvis = wp.spatial_top(data.body_twist[cid, 0])
     heading = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.command[3])
-    target = heading * cdata.role_target[cid, ROLE_ROOT]
+    pitch = wp.quat_from_axis_angle(vec3(ONE, ZERO, ZERO), pelvis_drag_pitch(w, ctrl))
+    target = heading * pitch * cdata.role_target[cid, ROLE_ROOT]
     t_pelvis = pd_torque(pelvis_rot, pelvis_rot, target, omega_pelvis, vec3(ZERO, ZERO, ZERO), ctrl.body_kp[0], ctrl.body_kd[0])
     t_pelvis = scale_torque(t_pelvis, pelvis_rot, ctrl.body_scale[0])
     makeup = -t_pelvis

@@ -59,7 +59,8 @@ P_DELTA_KD = wp.constant(14)  # IPM offset PD gain on its change [m per m/s]
 P_DRAG_COMPENSATION = wp.constant(15)  # fraction of each non-stance link's liquid drag compensated by its joints
 P_VF_DRAG_FEEDFORWARD = wp.constant(16)  # fraction of the whole body's sagittal drag added to the virtual force
 P_STEP_NARROWING = wp.constant(17)  # step-averaged sagittal drag / apparent weight at which the step width halves (0: never narrowed)
-NUM_PARAMS = 18
+P_PELVIS_DRAG_PITCH = wp.constant(18)  # pelvis pitch target turned by this x atan(step-averaged sagittal drag / apparent weight)
+NUM_PARAMS = 19
 
 
 @wp.struct

@@ -161,10 +161,11 @@ def test_drag_compensation_is_minus_the_drag_generalized_force(model, ctrl, stan
         assert tau[d] - base[d] == pytest.approx(expected, rel=1e-6, abs=1e-6), model.dof_names[d]
 
 
-@pytest.mark.parametrize("halving", [0.0, 0.1, 0.25])
-def test_step_width_narrowing_follows_the_sagittal_drag(ctrl, halving):
-    # 1 / (1 + s^4), s = |sagittal drag per unit mass| / (g_eff * liquid.narrowing_drag), the sagittal axis
-    # being the character frame's z (its heading about the vertical); the coronal drag does not narrow
+@pytest.mark.parametrize("halving, pitch_gain", [(0.0, 0.0), (0.1, 1.0), (0.25, 0.6)])
+def test_drag_terms_follow_the_sagittal_drag(ctrl, halving, pitch_gain):
+    # step width factor 1 / (1 + s^4), s = |a_z| / (g_eff * liquid.narrowing_drag), and pelvis pitch turn
+    # liquid.pelvis_drag_pitch * atan(a_z / g_eff), a_z the drag per unit mass along the character frame's z
+    # (its heading about the vertical): the coronal drag does neither
     rng = np.random.default_rng(7)
     n = 64
     yaw = rng.uniform(-np.pi, np.pi, n)
@@ -175,17 +176,20 @@ def test_step_width_narrowing_follows_the_sagittal_drag(ctrl, halving):
     heading = np.stack([np.zeros(n), np.sin(yaw / 2), np.zeros(n), np.cos(yaw / 2)], 1)  # x y z w
     params = ctrl.params.copy()
     params[PARAM_NAMES.index("liquid.narrowing_drag")] = halving
-    out = wp.zeros(n, dtype=f64, device=DEVICE)
+    params[PARAM_NAMES.index("liquid.pelvis_drag_pitch")] = pitch_gain
+    narrowing, pitch = (wp.zeros(n, dtype=f64, device=DEVICE) for _ in range(2))
     args = [ctrl.candidates(params=params[None]), wp.array(heading, dtype=wp.quatd, device=DEVICE),
-            wp.array(drag, dtype=wp.vec3d, device=DEVICE), wp.array(g, dtype=f64, device=DEVICE), out]  # fmt: skip
-    wp.launch(P.probe_drag_narrowing, dim=n, inputs=args, device=DEVICE)
+            wp.array(drag, dtype=wp.vec3d, device=DEVICE), wp.array(g, dtype=f64, device=DEVICE), narrowing, pitch]  # fmt: skip
+    wp.launch(P.probe_drag_terms, dim=n, inputs=args, device=DEVICE)
     forward = np.stack([np.sin(yaw), np.zeros(n), np.cos(yaw)], 1)  # the character frame's z in the world
-    sagittal = np.abs((drag * forward).sum(1))
-    expected = np.ones(n) if halving == 0 else 1.0 / (1.0 + (sagittal / (g * halving)) ** 4)
-    np.testing.assert_allclose(out.numpy(), expected, rtol=1e-12)
+    a_z = (drag * forward).sum(1)
+    expected = np.ones(n) if halving == 0 else 1.0 / (1.0 + (np.abs(a_z) / (g * halving)) ** 4)
+    np.testing.assert_allclose(narrowing.numpy(), expected, rtol=1e-12)
+    np.testing.assert_allclose(pitch.numpy(), pitch_gain * np.arctan(a_z / g), rtol=1e-12, atol=1e-15)
     if halving > 0:
-        assert np.all(out.numpy()[:8] == 1.0) and out.numpy()[8] == pytest.approx(0.5, rel=1e-12)
-        assert out.numpy().min() < 0.1  # the cases reach narrow steps
+        assert np.all(narrowing.numpy()[:8] == 1.0) and narrowing.numpy()[8] == pytest.approx(0.5, rel=1e-12)
+        assert narrowing.numpy().min() < 0.1  # the cases reach narrow steps
+        assert np.all(np.abs(pitch.numpy()[:8]) < 1e-15) and pitch.numpy()[8] < -0.02  # back, against the drag
 
 
 def test_virtual_force_is_weighted_chain_jacobian(model, ctrl):

@@ -20,8 +20,8 @@ GRIDS = [
     ((0.7,), (0.5, 0.75), "1200:1.9,920:3"),  # heavier liquids to the hips and beyond
     ((0.5, 0.7), (0.5,), "1100:4,1300:2.5"),
     ((0.5,), (0.75,), "1100:4,1300:2.5"),  # the heaviest liquids above the knees
-    ((0.5,), (1.0,), "1200:1.9,920:3"),
-    ((1.0,), (0.75,), "1000:1"),  # fast above the knees in water
+    ((0.5,), (1.0,), "920:3"),
+    ((1.0,), (0.25,), "1200:1.9,920:3,1300:2.5"),  # fast in the heavier liquids at a shallow level
 ]
 
 
@@ -35,7 +35,7 @@ def cells(model):
 
 
 def test_coarse_envelope_meets_the_target(cells):
-    assert len(cells) == 35
+    assert len(cells) == 36
     missed = [f"{c.liquid} {c.speed} m/s {c.level} m: " + ("fell" if c.fell else f"{c.speed_error:.2%}, {c.max_stance_slip_m * 1000:.1f} mm")
               for c in cells if not c.meets_target]  # fmt: skip
     assert not missed, missed

@@ -162,7 +162,7 @@ def test_survives_three_ball_hits(model, ctrl, level):
 def test_ball_hits_no_fall_slip_bound_and_speed_back(model, ctrl):
     """Three 5 kg balls at 5 m/s, on land and in 0.5 m of water, for 8 launch times 0.07 s apart (the
     slip depends on the phase of the step a ball meets): no fall; the stance-foot slip stays within
-    the bound measured for this controller (README: at most 64 mm; the foot's torsional friction cannot
+    the bound measured for this controller (README: at most 59 mm; the foot's torsional friction cannot
     hold a side hit's yaw, so the < 1 cm target was withdrawn); the speed over the walk's last 10 s
     (20-30 s, the hits end by 6.5 s) within 1 % (measured: at most 0.34 %)."""
     firsts = 4.0 + 0.07 * np.arange(8)

@@ -53,6 +53,7 @@ PARAMS = (
     ("liquid.drag_compensation", lambda c: c.liquid.drag_compensation),
     ("liquid.drag_feedforward", lambda c: c.liquid.drag_feedforward),
     ("liquid.narrowing_drag", lambda c: c.liquid.narrowing_drag),
+    ("liquid.pelvis_drag_pitch", lambda c: c.liquid.pelvis_drag_pitch),
 
 )
 PARAM_NAMES = [n for n, _ in PARAMS]
@@ -171,6 +172,7 @@ class LiquidCompensationConfig:
     drag_compensation: float = 0.0  # fraction of a non-stance link's drag its joints compensate
     drag_feedforward: float = 0.0  # fraction of the whole body's sagittal drag added to the virtual force
     narrowing_drag: float = 0.0  # step-averaged sagittal drag / apparent weight at which the step width halves (0: never narrowed)
+    pelvis_drag_pitch: float = 0.0  # pelvis pitch target turned by this x atan(step-averaged sagittal drag / apparent weight)
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ TUNED_PARAMS = (
     ("liquid.drag_compensation", 0.0, 1.5),
     ("liquid.drag_feedforward", 0.0, 1.0),
     ("liquid.narrowing_drag", 0.0, 0.3),
+    ("liquid.pelvis_drag_pitch", 0.0, 2.0),
 )
 # (curve, lower, upper) for every knot value of the curve
 TUNED_CURVES = (

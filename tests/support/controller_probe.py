@@ -7,7 +7,13 @@ from warpwalk.kernels.learning import end_of_step_learning
 from warpwalk.kernels.spatial import f64, quat, vec3
 from warpwalk.kernels.step import begin_step
 from warpwalk.kernels.swing import drag_narrowing, leg_ik
-from warpwalk.kernels.torques import add_gravity_compensation, add_virtual_force, apply_stance_hip_rule, joint_torques_to_tau
+from warpwalk.kernels.torques import (
+    add_gravity_compensation,
+    add_virtual_force,
+    apply_stance_hip_rule,
+    joint_torques_to_tau,
+    pelvis_drag_pitch,
+)
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from warpwalk.kernels.walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
@@ -45,18 +51,20 @@ def probe_controller_curve(
 
 
 @wp.kernel
-def probe_drag_narrowing(
+def probe_drag_terms(
     ctrl: ControllerArrays, heading: wp.array(dtype=quat), drag_accel: wp.array(dtype=vec3), g_eff: wp.array(dtype=f64),
-    out: wp.array(dtype=f64),
+    narrowing: wp.array(dtype=f64), pitch: wp.array(dtype=f64),
 ):  # fmt: skip
-    """drag_narrowing for each (character frame, step-averaged drag per unit mass [m/s^2], apparent gravity [m/s^2])."""
+    """drag_narrowing and pelvis_drag_pitch for each (character frame, step-averaged drag per unit mass
+    [m/s^2], apparent gravity [m/s^2])."""
     i = wp.tid()
     w = Walker()
     w.cid = 0
     w.char_rot = heading[i]
     w.drag_accel = drag_accel[i]
     w.g_eff = g_eff[i]
-    out[i] = drag_narrowing(w, ctrl)
+    narrowing[i] = drag_narrowing(w, ctrl)
+    pitch[i] = pelvis_drag_pitch(w, ctrl)
 
 
 @wp.kernel
