@@ -22,7 +22,7 @@ from .walk_types import (
     ControllerStateArrays,
 )
 from .trajectories import curve
-from .walker import Walker, joint_anchor, param
+from .walker import Walker, joint_anchor, param, sagittal_drag_accel
 
 wp.set_module_options({"enable_backward": False})
 
@@ -39,7 +39,7 @@ def drag_narrowing(w: Walker, ctrl: ControllerArrays) -> f64:
     halving = param(w.cid, ctrl, P_STEP_NARROWING)
     if halving <= ZERO:
         return ONE
-    s = wp.abs(wp.quat_rotate_inv(w.char_rot, w.drag_accel)[2]) / (wp.max(w.g_eff, f64(1.0e-9)) * halving)
+    s = wp.abs(sagittal_drag_accel(w)) / (wp.max(w.g_eff, f64(1.0e-9)) * halving)
     return ONE / (ONE + (s * s) * (s * s))
 
 

@@ -35,7 +35,7 @@ from .walk_types import (
     ControllerArrays,
     ControllerDataArrays,
 )
-from .walker import Walker, foot_ground_force, joint_anchor, param
+from .walker import Walker, foot_ground_force, joint_anchor, param, sagittal_drag_accel
 
 wp.set_module_options({"enable_backward": False})
 
@@ -112,8 +112,7 @@ def virtual_force(w: Walker, ctrl: ControllerArrays, total_mass: f64) -> vec3:
     ax = (-w.d[0] + w.com_offset) * param(cid, ctrl, P_VF_CORONAL_POS) + (w.target_speed[1] - w.v[0]) * param(cid, ctrl, P_VF_CORONAL_VEL)
     fz = wp.clamp(az * total_mass, -param(cid, ctrl, P_VF_MAX_SAGITTAL), param(cid, ctrl, P_VF_MAX_SAGITTAL))
     fx = wp.clamp(ax * total_mass, -param(cid, ctrl, P_VF_MAX_CORONAL), param(cid, ctrl, P_VF_MAX_CORONAL))
-    drag = wp.quat_rotate_inv(w.char_rot, w.drag_accel)
-    fz = fz - param(cid, ctrl, P_VF_DRAG_FEEDFORWARD) * drag[2] * total_mass
+    fz = fz - param(cid, ctrl, P_VF_DRAG_FEEDFORWARD) * sagittal_drag_accel(w) * total_mass
     return wp.quat_rotate(w.char_rot, vec3(fx, ZERO, fz))
 
 
@@ -162,8 +161,7 @@ def pelvis_drag_pitch(w: Walker, ctrl: ControllerArrays) -> f64:
     """Turn of the pelvis's pitch target about the character frame's x axis [rad]: ``liquid.pelvis_drag_pitch``
     times atan(a_z / g_eff), a_z the step-averaged drag per unit mass along the heading (negative against
     the walk), so that the pelvis pitches back by the angle whose tangent is drag over apparent weight."""
-    a = wp.quat_rotate_inv(w.char_rot, w.drag_accel)[2]
-    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(a / wp.max(w.g_eff, f64(1.0e-9)))
+    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(sagittal_drag_accel(w) / wp.max(w.g_eff, f64(1.0e-9)))
 
 
 @wp.func

@@ -155,6 +155,13 @@ def make_walker(
 
 
 @wp.func
+def sagittal_drag_accel(w: Walker) -> f64:
+    """The step-averaged liquid drag per unit mass along the heading (character frame z) [m/s^2]:
+    negative where it opposes a forward walk."""
+    return wp.quat_rotate_inv(w.char_rot, w.drag_accel)[2]
+
+
+@wp.func
 def set_stance(w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, data: DataArrays, stance: int) -> Walker:
     """``w`` for ``stance``: the swing side, d (COM minus stance foot, character frame), phase and the
     speed targets (learned velocity curves when learning is on). Reads cs.phase and the curves."""
