@@ -2,14 +2,15 @@
 default controller walks: 60 s from standing, speed over the last 20 s, a batch per grid.
 
 The full target (>= 95 % of the default envelope grid, no fall anywhere) is not met: README, "What the
-default controller reaches". These cells keep the part that holds from regressing.
+default controller reaches". These cells keep the part that holds from regressing, and so does the
+default grid's no fall up to 0.7 m/s.
 """
 
 import pytest
 
 from warpwalk.controller_arrays import load_controller
 from warpwalk.envelope import run_envelope
-from warpwalk.commands.envelope import parse_liquids
+from warpwalk.commands.envelope import ENVELOPE_DEFAULTS, parse_liquids
 
 # (speeds [m/s], levels [m], liquids RHO:MU in the seed's drag model)
 GRIDS = [
@@ -40,3 +41,13 @@ def test_coarse_envelope_meets_the_target(cells):
               for c in cells if not c.meets_target]  # fmt: skip
     assert not missed, missed
     assert all(c.torque_demand < 1.0 and c.saturated_fraction < 0.2 for c in cells)  # walks within the torque limits
+
+
+def test_no_fall_up_to_0p7_mps_on_the_default_grid(model):
+    """Every level and liquid of `warpwalk envelope`'s default grid at 0.3, 0.5 and 0.7 m/s, one batch of 90
+    walks: none falls (the README's map: the default's 8 falls are all at 1 m/s)."""
+    cells = run_envelope(model, load_controller(model), speeds=(0.3, 0.5, 0.7),
+                         levels=[float(x) for x in ENVELOPE_DEFAULTS["levels"].split(",")],
+                         liquids=parse_liquids(ENVELOPE_DEFAULTS["liquids"]))  # fmt: skip
+    assert len(cells) == 90
+    assert [f"{c.liquid} {c.speed} m/s {c.level} m" for c in cells if c.fell or c.failed] == []
