@@ -39,7 +39,7 @@ def drag_narrowing(w: Walker, ctrl: ControllerArrays) -> f64:
     halving = param(w.cid, ctrl, P_STEP_NARROWING)
     if halving <= ZERO:
         return ONE
-    s = wp.abs(sagittal_drag_accel(w)) / (wp.max(w.g_eff, f64(1.0e-9)) * halving)
+    s = wp.abs(sagittal_drag_accel(w)) / (w.g_eff * halving)  # g_eff >= 0.2 g (apparent_gravity)
     return ONE / (ONE + (s * s) * (s * s))
 
 

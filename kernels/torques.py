@@ -160,8 +160,9 @@ def add_virtual_force(
 def pelvis_drag_pitch(w: Walker, ctrl: ControllerArrays) -> f64:
     """Turn of the pelvis's pitch target about the character frame's x axis [rad]: ``liquid.pelvis_drag_pitch``
     times atan(a_z / g_eff), a_z the step-averaged drag per unit mass along the heading (negative against
-    the walk), so that the pelvis pitches back by the angle whose tangent is drag over apparent weight."""
-    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(sagittal_drag_accel(w) / wp.max(w.g_eff, f64(1.0e-9)))
+    the walk), so that the pelvis pitches back by the angle whose tangent is drag over apparent weight (g_eff >= 0.2 g,
+    apparent_gravity)."""
+    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(sagittal_drag_accel(w) / w.g_eff)
 
 
 @wp.func
