@@ -14,7 +14,7 @@ Re = rho |v| D / eta from the local speed |v| and the shape's characteristic len
 
 import warp as wp
 
-from .codes import CORRELATION_SPHERE, DRAG_REYNOLDS
+from .codes import CORRELATION_CYLINDER, CORRELATION_SPHERE, DRAG_REYNOLDS
 from .spatial import HALF, ONE, PI, ZERO, f64, point_velocity, spatial_vector, spvec, vec3
 from .types import DataArrays, ModelArrays
 
@@ -24,6 +24,9 @@ REYNOLDS_MIN = wp.constant(f64(1.0e-9))  # floor of Re (a still liquid element, 
 REYNOLDS_MAX = wp.constant(f64(2.0e5))  # top of White's correlations, below the drag crisis
 EULER_GAMMA = wp.constant(f64(0.5772156649015329))
 INVISCID_REYNOLDS_SCALE = wp.constant(f64(1.0e300))  # rho / eta of an inviscid liquid [s/m^2]
+SEED_WATER_DENSITY = wp.constant(f64(1000.0))  # [kg/m^3], the seed's water (viscosity ratio 1, C_d 1)
+DRAG_FACTOR_SPEED = wp.constant(f64(0.5))  # reference speed of liquid_drag_factor [m/s]
+DRAG_FACTOR_LENGTH = wp.constant(f64(0.1))  # reference diameter of liquid_drag_factor [m] (the Bip's leg capsules)
 
 
 @wp.func
@@ -60,6 +63,18 @@ def reynolds_scale(density: f64, viscosity: f64) -> f64:
     if viscosity > ZERO:
         return density / viscosity
     return INVISCID_REYNOLDS_SCALE
+
+
+@wp.func
+def liquid_drag_factor(liquid: wp.vec4d, drag_model: int) -> f64:
+    """Drag of ``liquid`` = (level, density, viscosity, C_d) on a cylinder across the flow, relative to the
+    seed's water: rho C_d mu / 1000 kg/m^3 with the seed's model (water 1); with Reynolds drag
+    rho C_d C_d(Re) / 1000 kg/m^3, C_d(Re) the cylinder's at DRAG_FACTOR_SPEED and DRAG_FACTOR_LENGTH
+    (water 1.007)."""
+    if drag_model == DRAG_REYNOLDS:
+        re = reynolds_scale(liquid[1], liquid[2]) * DRAG_FACTOR_SPEED * DRAG_FACTOR_LENGTH
+        return liquid[1] * liquid[3] * drag_coefficient(CORRELATION_CYLINDER, re) / SEED_WATER_DENSITY
+    return liquid[1] * liquid[2] * liquid[3] / SEED_WATER_DENSITY
 
 
 @wp.func

@@ -124,7 +124,7 @@ def end_of_step_learning(w: Walker, ctrl: ControllerArrays, cs: ControllerStateA
     # IPM offset: a PD on the step's mean speed error; slower than desired -> shorter steps
     err = vd - cs.step_speed_sum[cid] / cs.step_duration[cid]
     cs.delta[cid] = ipm_offset_update(
-        cs.delta[cid], err, cs.prev_speed_error[cid], param(cid, ctrl, P_DELTA_KP), param(cid, ctrl, P_DELTA_KD), ctrl.delta_max,
+        cs.delta[cid], err, cs.prev_speed_error[cid], param(w, ctrl, P_DELTA_KP), param(w, ctrl, P_DELTA_KD), ctrl.delta_max,
         ctrl.delta_rate,
     )
     cs.prev_speed_error[cid] = err

@@ -58,7 +58,7 @@ def profile_part(
             eval_liquid_forces(cid, model, data, origin, now, liquid.drag_model[row], liquid.added_mass[row])
         elif part == PART_CONTROLLER:
             now = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, row)
-            eval_walk_controller(cid, model, ctrl, cmd, cs, cdata, state, data, metrics, now[0])
+            eval_walk_controller(cid, model, ctrl, cmd, cs, cdata, state, data, metrics, now, liquid.drag_model[row])
         elif part == PART_ABA:
             eval_joint_dynamics(cid, model, state, data)
         elif part == PART_INTEGRATION:

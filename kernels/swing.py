@@ -36,7 +36,7 @@ MANUAL_SLEW_STEPS = wp.constant(f64(0.1))  # manual/IPM switch slewed over this 
 def drag_narrowing(w: Walker, ctrl: ControllerArrays) -> f64:
     """Factor in (0, 1] of the step width: 1 / (1 + s^4), s the step-averaged sagittal drag over the
     apparent weight in units of ``liquid.narrowing_drag`` (1 where that is 0)."""
-    halving = param(w.cid, ctrl, P_STEP_NARROWING)
+    halving = param(w, ctrl, P_STEP_NARROWING)
     if halving <= ZERO:
         return ONE
     s = wp.abs(sagittal_drag_accel(w)) / (w.g_eff * halving)  # g_eff >= 0.2 g (apparent_gravity)
@@ -63,9 +63,9 @@ def swing_ankle_target(
     g = w.g_eff
     h = wp.abs(com[1] - stance_foot_y)
     lim = ctrl.step_limit * ctrl.leg_length
-    sz = param(cid, ctrl, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(cid, ctrl, P_IPM_SHORTENING)
+    sz = param(w, ctrl, P_IPM_SAGITTAL) * ipm_step_offset(w.v[2], h, g) - w.command[0] / param(w, ctrl, P_IPM_SHORTENING)
     sz = wp.clamp(sz + cs.delta[cid], -lim, lim)
-    sx = param(cid, ctrl, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
+    sx = param(w, ctrl, P_IPM_CORONAL) * ipm_step_offset(w.v[0] - w.command[1], h, g)
     # step width (after Cartwheel's adjustCoronalStepLocation): while the coronal speed is near its
     # command, place the foot half the width outward of the COM and keep the COM there; narrowed as
     # the liquid's drag grows (its yaw moment about the stance foot grows with the width)
@@ -108,7 +108,7 @@ def update_manual_weight(w: Walker, model: ModelArrays, ctrl: ControllerArrays, 
     goal = ZERO
     if ctrl.manual_swing != 0 and cs.unstable[cid] == 0 and w.com_vel[1] > ZERO:
         goal = ONE
-    rate = model.timestep / (MANUAL_SLEW_STEPS * param(cid, ctrl, P_STEP_TIME))
+    rate = model.timestep / (MANUAL_SLEW_STEPS * param(w, ctrl, P_STEP_TIME))
     cs.manual_weight[cid] = cs.manual_weight[cid] + wp.clamp(goal - cs.manual_weight[cid], -rate, rate)
 
 
@@ -134,14 +134,14 @@ def compute_swing_ik(
     foot_y = data.body_pos[cid, stance_foot][1]
     # knee axis in the character (heading) frame, turned about the vertical by the (mirrored)
     # swing-plane angle: the swing foot keeps pointing along the heading when the pelvis twists
-    plane = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.side * param(cid, ctrl, P_SWING_PLANE))
+    plane = wp.quat_from_axis_angle(vec3(ZERO, ONE, ZERO), w.side * param(w, ctrl, P_SWING_PLANE))
     normal = wp.quat_rotate(w.char_rot * plane, model.body_axis0[shank])
     target, com_offset = swing_ankle_target(w, ctrl, cs, w.phase, w.com, hip, foot_y)
     cdata.swing_target[cid] = target
     thigh_rot, knee = leg_ik(model, thigh, shank, foot, hip, target, normal)
     # desired rates: the same IK a short time ahead (COM and hip moving, phase advancing)
     dt = IK_LOOKAHEAD
-    t_ahead = param(cid, ctrl, P_STEP_TIME)
+    t_ahead = param(w, ctrl, P_STEP_TIME)
     target2, off2 = swing_ankle_target(
         w, ctrl, cs, wp.min(w.phase + dt / t_ahead, ONE), w.com + w.com_vel * dt, hip + hip_vel * dt, foot_y
     )

@@ -85,7 +85,7 @@ def add_gravity_compensation(w: Walker, model: ModelArrays, ctrl: ControllerArra
         lift = -model.body_mass[i] * model.gravity
         cdata.subtree_force[cid, i] = (
             force_at_point(data.body_pos[cid, i] - w.origin, lift) - data.body_buoyancy[cid, i]
-            - param(cid, ctrl, P_DRAG_COMPENSATION) * data.body_drag[cid, i]
+            - param(w, ctrl, P_DRAG_COMPENSATION) * data.body_drag[cid, i]
         )  # fmt: skip
     for ii in range(nb - 1):
         i = nb - 1 - ii
@@ -108,11 +108,11 @@ def virtual_force(w: Walker, ctrl: ControllerArrays, total_mass: f64) -> vec3:
     toward the learned targets, desired acceleration times the mass, bounded per axis; plus, beyond
     the bound, the ``liquid.drag_feedforward`` fraction of the step-averaged sagittal drag, opposed. ``total_mass`` [kg]."""
     cid = w.cid
-    az = (w.target_speed[0] - w.v[2]) * param(cid, ctrl, P_VF_SAGITTAL_GAIN)
-    ax = (-w.d[0] + w.com_offset) * param(cid, ctrl, P_VF_CORONAL_POS) + (w.target_speed[1] - w.v[0]) * param(cid, ctrl, P_VF_CORONAL_VEL)
-    fz = wp.clamp(az * total_mass, -param(cid, ctrl, P_VF_MAX_SAGITTAL), param(cid, ctrl, P_VF_MAX_SAGITTAL))
-    fx = wp.clamp(ax * total_mass, -param(cid, ctrl, P_VF_MAX_CORONAL), param(cid, ctrl, P_VF_MAX_CORONAL))
-    fz = fz - param(cid, ctrl, P_VF_DRAG_FEEDFORWARD) * sagittal_drag_accel(w) * total_mass
+    az = (w.target_speed[0] - w.v[2]) * param(w, ctrl, P_VF_SAGITTAL_GAIN)
+    ax = (-w.d[0] + w.com_offset) * param(w, ctrl, P_VF_CORONAL_POS) + (w.target_speed[1] - w.v[0]) * param(w, ctrl, P_VF_CORONAL_VEL)
+    fz = wp.clamp(az * total_mass, -param(w, ctrl, P_VF_MAX_SAGITTAL), param(w, ctrl, P_VF_MAX_SAGITTAL))
+    fx = wp.clamp(ax * total_mass, -param(w, ctrl, P_VF_MAX_CORONAL), param(w, ctrl, P_VF_MAX_CORONAL))
+    fz = fz - param(w, ctrl, P_VF_DRAG_FEEDFORWARD) * sagittal_drag_accel(w) * total_mass
     return wp.quat_rotate(w.char_rot, vec3(fx, ZERO, fz))
 
 
@@ -150,7 +150,7 @@ def add_virtual_force(
     ankle = -wp.cross(r4, force)
     frot = data.body_rot[cid, foot]
     a = wp.quat_rotate_inv(frot, ankle)
-    lim = param(cid, ctrl, P_VF_ANKLE_MAX)
+    lim = param(w, ctrl, P_VF_ANKLE_MAX)
     a = vec3(wp.clamp(a[0], -lim, lim), wp.clamp(a[1], -lim, lim), wp.clamp(a[2], -lim, lim))
     cdata.joint_torque[cid, foot] = cdata.joint_torque[cid, foot] + wp.quat_rotate(frot, a)
     return -wp.cross(r2, force)
@@ -162,7 +162,7 @@ def pelvis_drag_pitch(w: Walker, ctrl: ControllerArrays) -> f64:
     times atan(a_z / g_eff), a_z the step-averaged drag per unit mass along the heading (negative against
     the walk), so that the pelvis pitches back by the angle whose tangent is drag over apparent weight (g_eff >= 0.2 g,
     apparent_gravity)."""
-    return param(w.cid, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(sagittal_drag_accel(w) / w.g_eff)
+    return param(w, ctrl, P_PELVIS_DRAG_PITCH) * wp.atan(sagittal_drag_accel(w) / w.g_eff)
 
 
 @wp.func
@@ -207,12 +207,12 @@ def apply_stance_hip_rule(
     speed = wp.length(omega_rel)
     if speed > ctrl.stance_hip_max_velocity:
         omega_rel = omega_rel * (ctrl.stance_hip_max_velocity / speed)
-    t = t + hip_vf + omega_rel * (param(cid, ctrl, P_HIP_DAMPING) * speed)
+    t = t + hip_vf + omega_rel * (param(w, ctrl, P_HIP_DAMPING) * speed)
     # the leg below the hip has no twist DOF: the hip's twist torque goes straight into the
     # foot's torsional friction, so bound it to what the foot can hold without pivoting
     rot = data.body_rot[cid, stance_hip]
     tl = wp.quat_rotate_inv(rot, t)
-    tl = vec3(tl[0], wp.clamp(tl[1], -param(cid, ctrl, P_HIP_MAX_TWIST), param(cid, ctrl, P_HIP_MAX_TWIST)), tl[2])
+    tl = vec3(tl[0], wp.clamp(tl[1], -param(w, ctrl, P_HIP_MAX_TWIST), param(w, ctrl, P_HIP_MAX_TWIST)), tl[2])
     cdata.joint_torque[cid, stance_hip] = wp.quat_rotate(rot, tl)
     return t_pelvis
 

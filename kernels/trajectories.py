@@ -50,15 +50,19 @@ def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     pelvis-torso key is theta_d = slope h + intercept [rad] at the liquid level h now (its other keys
     stay the sets').
     The spline is linear in its key values and the blend's weights sum to 1, so that is the blend
-    plus (rule - the blended last key) times the last key's cardinal function."""
+    plus (rule - the blended last key) times the last key's cardinal function.
+    Either way w.heavy times the curve of the heavy-liquid offsets is added (the same knot phases)."""
+    n = ctrl.comp_knots[c]
     if ctrl.variant_count == 0:
-        return catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, w.row, c, ctrl.comp_knots[c])
-    v = variant_blend(w, ctrl, c, phase)
-    if c == ctrl.back_comp:
-        n = ctrl.comp_knots[c]
-        rule = ctrl.back_level_slope * w.level + ctrl.back_level_intercept
-        last = variant_blend(w, ctrl, c, ctrl.variant_phase[0, c, n - 1])
-        v = v + (rule - last) * catmull_rom(phase, ctrl.variant_phase, ctrl.back_basis, 0, c, n)
+        v = catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, w.row, c, n)
+    else:
+        v = variant_blend(w, ctrl, c, phase)
+        if c == ctrl.back_comp:
+            rule = ctrl.back_level_slope * w.level + ctrl.back_level_intercept
+            last = variant_blend(w, ctrl, c, ctrl.variant_phase[0, c, n - 1])
+            v = v + (rule - last) * catmull_rom(phase, ctrl.variant_phase, ctrl.back_basis, 0, c, n)
+    if w.heavy > ZERO:
+        v = v + w.heavy * catmull_rom(phase, ctrl.knot_phase, ctrl.heavy_knot_value, 0, c, n)
     return v
 
 

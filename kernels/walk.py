@@ -40,15 +40,17 @@ wp.set_module_options({"enable_backward": False})
 @wp.func
 def eval_walk_controller(
     cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
-    cdata: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays, level: f64,
+    cdata: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays, liquid: wp.vec4d,
+    drag_model: int,
 ):  # fmt: skip
-    """One control step of candidate ``cid`` at liquid ``level`` [m] (after begin_step).
+    """One control step of candidate ``cid`` in ``liquid`` = (level, density, viscosity, C_d) of
+    ``drag_model`` (after begin_step).
 
     Reads: model, ctrl, cmd, state (time, contact_slide), data (kinematics, contact and liquid forces).
     Writes: cs (phase, stance, learning), cdata (targets, joint torques, effort, demand, target_accel),
     data.tau, state.contact_slide (reset at a stance swap), metrics.max_stance_slip / unstable_steps.
     """
-    w = make_walker(cid, model, ctrl, cmd, cs, state, data, level)
+    w = make_walker(cid, model, ctrl, cmd, cs, state, data, liquid, drag_model)
     w = set_stance(w, ctrl, cs, data, advance_phase(w, model, ctrl, cs, state, data, metrics))
     update_manual_weight(w, model, ctrl, cs)
     compute_targets(w, model, ctrl, cdata)
@@ -62,7 +64,7 @@ def eval_walk_controller(
     cdata.demand[cid] = torque_demand(cid, model, data)
     dt = model.timestep
     observe(w, cs, dt)
-    cs.phase[cid] = w.phase + dt / param(cid, ctrl, P_STEP_TIME)
+    cs.phase[cid] = w.phase + dt / param(w, ctrl, P_STEP_TIME)
     acc = target_acceleration(w, ctrl, cs, cdata, dt)
     cdata.target_accel[cid] = ZERO
     if in_window(ctrl, state.time[cid], dt):
@@ -90,6 +92,7 @@ def simulate_walk(
         if state.failed[cid] != 0 or cs.fallen[cid] != 0:
             return
         liquid_now = begin_step(cid, model, liquid, balls, state, data)
-        eval_walk_controller(cid, model, ctrl, cmd, cs, cdata, state, data, metrics, liquid_now[0])
+        drag_model = liquid.drag_model[cid % liquid.knot_time.shape[0]]
+        eval_walk_controller(cid, model, ctrl, cmd, cs, cdata, state, data, metrics, liquid_now, drag_model)
         finish_step(cid, model, state, data)
         update_metrics(cid, model, ctrl, cmd, cs, cdata, state, data, metrics)

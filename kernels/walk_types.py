@@ -85,6 +85,11 @@ class ControllerArrays:
     swing_sagittal_comp: int  # curve: manual swing ankle offset ahead of the swing hip [m]
     swing_coronal_comp: int  # curve: manual swing ankle offset outward of the swing hip [m]
     params: wp.array2d(dtype=f64)  # per-candidate scalars, columns P_* above (1|N, NUM_PARAMS)
+    # heavy-liquid set: offsets added to the scalars and knot values, weighted by heavy_weight (walker.py)
+    heavy_params: wp.array(dtype=f64)  # offsets of the scalars, columns P_* (NUM_PARAMS,)
+    heavy_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
+    heavy_factor_low: f64  # liquid drag factor (drag.py liquid_drag_factor) at and below which the weight is 0
+    heavy_factor_high: f64  # ... at and above which it is 1 (both 0: no heavy-liquid set)
     # state combiner (SPEC 6.11): trajectory sets on a grid of desired speeds x liquid levels
     variant_count: int  # 0: no variants, the knot arrays above are used
     variant_speeds: wp.array(dtype=f64)  # increasing [m/s] (NS,)

@@ -8,6 +8,7 @@ frame, commands, stance, liquid); the other funcs here are the sensors it is bui
 import warp as wp
 
 from .controller import apparent_gravity, heading_of, uniform_curve
+from .drag import liquid_drag_factor
 from .schedule import schedule_at
 from .spatial import ONE, ZERO, f64, quat, vec3
 from .types import DataArrays, ModelArrays, StateArrays
@@ -39,6 +40,7 @@ class Walker:
     command: wp.vec4d  # (V_sagittal, V_coronal, step width, heading)
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
     level: f64  # liquid level now [m]
+    heavy: f64  # weight in [0, 1] of the heavy-liquid offsets on the scalars and curves (heavy_weight)
     g_eff: f64  # apparent gravity (weight minus buoyancy, per unit mass) [m/s^2]
     drag_accel: vec3  # averaged liquid drag per unit mass, world, horizontal [m/s^2]
     side: f64  # +1 if the swing leg is the left one
@@ -46,9 +48,21 @@ class Walker:
 
 
 @wp.func
-def param(cid: int, ctrl: ControllerArrays, k: int) -> f64:
-    """Per-candidate controller scalar k (columns P_* of ControllerArrays.params)."""
-    return ctrl.params[cid % ctrl.params.shape[0], k]
+def heavy_weight(ctrl: ControllerArrays, liquid: wp.vec4d, drag_model: int) -> f64:
+    """Weight of the heavy-liquid set in ``liquid`` = (level, density, viscosity, C_d): 0 without liquid
+    (level <= 0) or without a set, else the liquid's drag factor (liquid_drag_factor) mapped linearly
+    from 0 at heavy_factor_low to 1 at heavy_factor_high, clamped."""
+    if liquid[0] <= ZERO or ctrl.heavy_factor_high <= ctrl.heavy_factor_low:
+        return ZERO
+    f = liquid_drag_factor(liquid, drag_model)
+    return wp.clamp((f - ctrl.heavy_factor_low) / (ctrl.heavy_factor_high - ctrl.heavy_factor_low), ZERO, ONE)
+
+
+@wp.func
+def param(w: Walker, ctrl: ControllerArrays, k: int) -> f64:
+    """Controller scalar k (columns P_* of ControllerArrays.params) of candidate w.cid, plus w.heavy
+    times its heavy-liquid offset."""
+    return ctrl.params[w.cid % ctrl.params.shape[0], k] + w.heavy * ctrl.heavy_params[k]
 
 
 @wp.func
@@ -120,16 +134,18 @@ def model_mass(model: ModelArrays) -> f64:
 @wp.func
 def make_walker(
     cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
-    state: StateArrays, data: DataArrays, level: f64,
+    state: StateArrays, data: DataArrays, liquid: wp.vec4d, drag_model: int,
 ) -> Walker:  # fmt: skip
-    """The shared quantities of this control step of ``cid`` at liquid ``level`` [m].
+    """The shared quantities of this control step of ``cid`` in ``liquid`` = (level [m], density, viscosity,
+    C_d) of ``drag_model``.
 
     Reads: data (poses, twists, liquid forces), cmd at state.time, cs.stance, cs.phase, the curves.
     Writes: cs.mean_drag (the liquid drag on the character, averaged over about a step).
     """
     w = Walker()
     w.cid = cid
-    w.level = level
+    w.level = liquid[0]
+    w.heavy = heavy_weight(ctrl, liquid, drag_model)
     w.row = cid % ctrl.knot_phase.shape[0]
     w.origin = data.body_pos[cid, 0]
     com, com_vel = center_of_mass(cid, model, data, w.origin)
@@ -145,7 +161,7 @@ def make_walker(
         drag = drag + wp.spatial_bottom(data.body_drag[cid, i])
         lift = lift + wp.spatial_bottom(data.body_buoyancy[cid, i])[1]
     mass = model_mass(model)
-    rate = wp.min(model.timestep / param(cid, ctrl, P_STEP_TIME), ONE)
+    rate = wp.min(model.timestep / param(w, ctrl, P_STEP_TIME), ONE)
     f = cs.mean_drag[cid]
     f = f + (vec3(drag[0], ZERO, drag[2]) - f) * rate
     cs.mean_drag[cid] = f

@@ -13,7 +13,7 @@ one place (``knot_value``, one row per candidate).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -54,7 +54,6 @@ PARAMS = (
     ("liquid.drag_feedforward", lambda c: c.liquid.drag_feedforward),
     ("liquid.narrowing_drag", lambda c: c.liquid.narrowing_drag),
     ("liquid.pelvis_drag_pitch", lambda c: c.liquid.pelvis_drag_pitch),
-
 )
 PARAM_NAMES = [n for n, _ in PARAMS]
 assert len(PARAMS) == NUM_PARAMS
@@ -176,6 +175,27 @@ class LiquidCompensationConfig:
 
 
 @dataclass(frozen=True)
+class HeavyLiquidConfig:
+    """A second set of scalars and knot values for liquids that drag far more than water (warpwalk's addition
+    to SPEC 6), weighted by the liquid's drag factor relative to the seed's water (kernels/drag.py
+    liquid_drag_factor, read every control step): 0 at and below drag_factor[0], 1 at and above
+    drag_factor[1], linear between. The kernels add weight x (set value - base value) to each value, so a
+    sweep's per-candidate values keep their effect in heavy liquids."""
+
+    drag_factor: tuple[float, float]
+    params: dict[str, float] = field(default_factory=dict)  # scalar name (PARAM_NAMES) -> value
+    knots: dict[str, tuple[float, ...]] = field(default_factory=dict)  # curve name -> values at the base's knot phases
+
+    def check(self, err):
+        lo, hi = self.drag_factor
+        if not 0 <= lo < hi:
+            err("drag_factor", f"must be [low, high] with 0 <= low < high, got {list(self.drag_factor)}")
+        for name in self.params:
+            if name not in PARAM_NAMES:
+                err(f"params.{name}", f"unknown controller scalar (expected one of: {', '.join(PARAM_NAMES)})")
+
+
+@dataclass(frozen=True)
 class FallConfig:
     pelvis_height: float  # m
     torso_tilt: float  # rad
@@ -248,6 +268,7 @@ class ControllerConfig:
     variant: tuple[VariantConfig, ...] = ()
     combiner: CombinerConfig = CombinerConfig()
     liquid: LiquidCompensationConfig = LiquidCompensationConfig()
+    heavy_liquid: HeavyLiquidConfig | None = None
 
     def check(self, err):
         if self.step_time <= 0:

@@ -155,6 +155,7 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
         swing_coronal_comp=nc - 1,
         params=wp.array(params[None], dtype=wp.float64, device=DEVICE),
         **_combiner_arrays(cfg, names, phase, value, count),
+        **_heavy_arrays(cfg, names, params, value, count),
         transition_phase=cfg.transition_phase,
         transition_force=cfg.transition_force,
         step_limit=ip.step_limit,
@@ -185,11 +186,7 @@ def _combiner_arrays(cfg: ControllerConfig, names, phase, value, count) -> dict:
     for v in cfg.variant:
         k = speeds.index(v.speed) * len(levels) + levels.index(v.level)
         for curve, knots in v.knots.items():
-            if curve not in names:
-                raise UserError(f"controller {cfg.name!r}: variant ({v.speed}, {v.level}): unknown curve {curve!r}")
-            c = names.index(curve)
-            if len(knots) != count[c]:
-                raise UserError(f"controller {cfg.name!r}: variant curve {curve!r} needs {count[c]} knot values")
+            c = _curve_values(cfg, f"variant ({v.speed}, {v.level})", curve, knots, names, count)
             vv[k, c, : count[c]] = knots
     back = names.index("pelvis_torso.x") if cfg.combiner.back_level_rule and "pelvis_torso.x" in names else -1
     basis = np.zeros((1, *value.shape))
@@ -206,6 +203,32 @@ def _combiner_arrays(cfg: ControllerConfig, names, phase, value, count) -> dict:
         back_comp=back,
         back_basis=wp.array(basis, dtype=wp.float64, device=DEVICE),
     )
+
+
+def _curve_values(cfg: ControllerConfig, what: str, curve: str, knots, names, count) -> int:
+    """Index of curve ``curve`` of ``names``, after checking that ``knots`` has one value per knot of it."""
+    if curve not in names:
+        raise UserError(f"controller {cfg.name!r}: {what}: unknown curve {curve!r}")
+    c = names.index(curve)
+    if len(knots) != count[c]:
+        raise UserError(f"controller {cfg.name!r}: {what} curve {curve!r} needs {count[c]} knot values")
+    return c
+
+
+def _heavy_arrays(cfg: ControllerConfig, names, params, value, count) -> dict:
+    """Heavy-liquid fields of ControllerArrays: the set's offsets from the base scalars and knot values (zero
+    where the set is silent, and everywhere without a set)."""
+    h = cfg.heavy_liquid
+    dp, dv = np.zeros_like(params), np.zeros((1, *value.shape))
+    lo, hi = h.drag_factor if h else (0.0, 0.0)
+    for name, v in (h.params.items() if h else ()):
+        k = PARAM_NAMES.index(name)
+        dp[k] = v - params[k]
+    for curve, knots in (h.knots.items() if h else ()):
+        c = _curve_values(cfg, "heavy_liquid.knots", curve, knots, names, count)
+        dv[0, c, : count[c]] = np.asarray(knots) - value[c, : count[c]]
+    return dict(heavy_params=arr(dp, wp.float64), heavy_knot_value=wp.array(dv, dtype=wp.float64, device=DEVICE),
+                heavy_factor_low=lo, heavy_factor_high=hi)  # fmt: skip
 
 
 def load_controller(model: Model, path: str | Path | None = None) -> Controller:

@@ -3,6 +3,7 @@
 import warp as wp
 
 from warpwalk.kernels.controller import catmull_rom
+from warpwalk.kernels.drag import liquid_drag_factor
 from warpwalk.kernels.learning import end_of_step_learning
 from warpwalk.kernels.spatial import f64, quat, vec3
 from warpwalk.kernels.step import begin_step
@@ -17,7 +18,7 @@ from warpwalk.kernels.torques import (
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from warpwalk.kernels.walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
-from warpwalk.kernels.walker import Walker, make_walker, set_stance
+from warpwalk.kernels.walker import Walker, heavy_weight, make_walker, param, set_stance
 
 wp.set_module_options({"enable_backward": False})
 
@@ -48,6 +49,26 @@ def probe_controller_curve(
     w.command = wp.vec4d(speed[i], f64(0.0), f64(0.0), f64(0.0))
     w.level = level[i]
     out[i] = curve(w, ctrl, c, phase[i])
+
+
+@wp.kernel
+def probe_heavy_liquid(
+    ctrl: ControllerArrays, liquid: wp.array(dtype=wp.vec4d), drag_model: wp.array(dtype=int), k: int, c: int,
+    phase: wp.array(dtype=f64), factor: wp.array(dtype=f64), weight: wp.array(dtype=f64), value: wp.array(dtype=f64),
+    curve_value: wp.array(dtype=f64),
+):  # fmt: skip
+    """For each (liquid, drag model, phase): liquid_drag_factor, heavy_weight, scalar k (param) and curve c at
+    the phase, with the desired speed 0."""
+    i = wp.tid()
+    w = Walker()
+    w.cid = 0
+    w.row = 0
+    w.level = liquid[i][0]
+    w.heavy = heavy_weight(ctrl, liquid[i], drag_model[i])
+    factor[i] = liquid_drag_factor(liquid[i], drag_model[i])
+    weight[i] = w.heavy
+    value[i] = param(w, ctrl, k)
+    curve_value[i] = curve(w, ctrl, c, phase[i])
 
 
 @wp.kernel
@@ -94,7 +115,9 @@ def probe_stage(
     """
     cid = wp.tid() + cid_offset
     liquid_now = begin_step(cid, model, liquid, balls, state, data)
-    w = set_stance(make_walker(cid, model, ctrl, cmd, cs, state, data, liquid_now[0]), ctrl, cs, data, stance)
+    drag_model = liquid.drag_model[cid % liquid.knot_time.shape[0]]
+    w = make_walker(cid, model, ctrl, cmd, cs, state, data, liquid_now, drag_model)
+    w = set_stance(w, ctrl, cs, data, stance)
     if stage != STAGE_STANCE_HIP:
         for i in range(model.body_parent.shape[0]):
             cdata.joint_torque[cid, i] = vec3(f64(0.0), f64(0.0), f64(0.0))
