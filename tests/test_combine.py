@@ -14,6 +14,7 @@ import tomli_w
 import warp as wp
 
 from support.cli import assert_one_line_error, run_main
+from support.controller_files import default_without_heavy_set
 from warpwalk.combine import CHECK_CELLS, SWING_ANKLE, combine, walk_cells
 from warpwalk.commands.options import options_named
 from warpwalk.controller import default_controller_path, load_controller_config
@@ -221,7 +222,7 @@ def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys, rule
     h now, its other keys stay the set's: before the third-last key the curve is the sets' own blend.
     With the rule off (``back_level_rule = false``) every curve is the sets' own blend."""
     speeds, levels = (0.3, 0.7), (0.0, 0.5, 1.0)
-    base = default_controller_path().read_text()
+    base = default_without_heavy_set()
     if back_keys:
         base = base.replace("knots = [[0.0, -0.003098]]", f"knots = {back_keys}", 1)
     if not rule:

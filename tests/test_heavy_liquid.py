@@ -8,8 +8,9 @@ import pytest
 import warp as wp
 
 from support import controller_probe as P
+from support.controller_files import default_without_heavy_set
 from test_combine import catmull_rom_ref
-from warpwalk.controller import PARAM_NAMES, default_controller_path
+from warpwalk.controller import PARAM_NAMES
 from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from warpwalk.runtime import DEVICE
@@ -22,14 +23,9 @@ knots = { "STANCE_Knee.x" = [0.4, 0.1], "swing.height" = [0.06, 0.25, 0.05] }
 """
 
 
-def base_text() -> str:
-    """The default controller file without its own heavy-liquid set (the last table of walk.toml)."""
-    return default_controller_path().read_text().split("\n[heavy_liquid]")[0]
-
-
 def with_set(tmp_path, table: str = SET):
     path = tmp_path / "heavy.toml"
-    path.write_text(base_text() + table)
+    path.write_text(default_without_heavy_set() + table)
     return path
 
 
@@ -46,7 +42,7 @@ def expected_factor(level, rho, visc, cd, reynolds):
 
 def test_the_set_shifts_scalars_and_curves_by_its_weight(model, tmp_path):
     ctrl = load_controller(model, with_set(tmp_path))
-    base = load_controller(model, _write(tmp_path, base_text()))
+    base = load_controller(model, _write(tmp_path, default_without_heavy_set()))
     rng = np.random.default_rng(3)
     n = 48
     liquids = np.stack([rng.choice([0.0, 0.3, 1.0], n), rng.uniform(850, 1350, n), rng.uniform(0.5, 4.5, n),
@@ -99,6 +95,6 @@ def test_bad_sets_are_one_line_errors(model, tmp_path, table, message):
 
 
 def test_without_a_set_nothing_moves(model, tmp_path):
-    ctrl = load_controller(model, _write(tmp_path, base_text()))
+    ctrl = load_controller(model, _write(tmp_path, default_without_heavy_set()))
     assert not ctrl.arrays.heavy_params.numpy().any() and not ctrl.arrays.heavy_knot_value.numpy().any()
     assert ctrl.arrays.heavy_factor_low == ctrl.arrays.heavy_factor_high == 0.0
