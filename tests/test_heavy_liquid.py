@@ -23,10 +23,15 @@ knots = { "STANCE_Knee.x" = [0.4, 0.1], "swing.height" = [0.06, 0.25, 0.05] }
 """
 
 
-def with_set(tmp_path, table: str = SET):
-    path = tmp_path / "heavy.toml"
-    path.write_text(default_without_heavy_set() + table)
+def write(tmp_path, text: str, name: str):
+    path = tmp_path / name
+    path.write_text(text)
     return path
+
+
+def with_set(tmp_path, table: str = SET):
+    """A controller file: the default's base with ``table`` as its heavy-liquid set."""
+    return write(tmp_path, default_without_heavy_set() + table, "heavy.toml")
 
 
 def cylinder_cd(re):
@@ -42,7 +47,7 @@ def expected_factor(level, rho, visc, cd, reynolds):
 
 def test_the_set_shifts_scalars_and_curves_by_its_weight(model, tmp_path):
     ctrl = load_controller(model, with_set(tmp_path))
-    base = load_controller(model, _write(tmp_path, default_without_heavy_set()))
+    base = load_controller(model, write(tmp_path, default_without_heavy_set(), "base.toml"))
     rng = np.random.default_rng(3)
     n = 48
     liquids = np.stack([rng.choice([0.0, 0.3, 1.0], n), rng.uniform(850, 1350, n), rng.uniform(0.5, 4.5, n),
@@ -75,12 +80,6 @@ def test_the_set_shifts_scalars_and_curves_by_its_weight(model, tmp_path):
     assert 0 < w_ref.mean() < 1 and ((w_ref > 0) & (w_ref < 1)).any()  # the cases cover the blend
 
 
-def _write(tmp_path, text, name="base.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
 @pytest.mark.parametrize("table, message", [
     ("[heavy_liquid]\ndrag_factor = [2.0, 1.5]\n", "drag_factor: must be [low, high] with 0 <= low < high"),
     ("[heavy_liquid]\ndrag_factor = [1.0]\n", "drag_factor: must have 2 entries"),
@@ -95,6 +94,6 @@ def test_bad_sets_are_one_line_errors(model, tmp_path, table, message):
 
 
 def test_without_a_set_nothing_moves(model, tmp_path):
-    ctrl = load_controller(model, _write(tmp_path, default_without_heavy_set()))
+    ctrl = load_controller(model, write(tmp_path, default_without_heavy_set(), "base.toml"))
     assert not ctrl.arrays.heavy_params.numpy().any() and not ctrl.arrays.heavy_knot_value.numpy().any()
     assert ctrl.arrays.heavy_factor_low == ctrl.arrays.heavy_factor_high == 0.0
