@@ -11,7 +11,7 @@ earlier ones wrote (the drift below), which changes no part's control flow much:
   step of the frozen body motion, and adds its forces to data.body_fext once more;
 - liquid (the schedule look-up, then drag, buoyancy and added mass): rewrites the same forces and
   adds them to data.body_fext once more;
-- controller (eval_walk_controller, after its own schedule look-up for the level): successive
+- controller (eval_walk_controller, after its own schedule look-up for the liquid): successive
   control steps on a frozen body: the phase advances by dt / step time per repetition and a
   stance swap may happen once;
 - ABA (torque clamp, joint limits, eval_aba): each repetition adds the joint-limit torques to
