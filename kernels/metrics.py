@@ -5,7 +5,7 @@ import warp as wp
 
 from .controller import heading_of
 from .schedule import schedule_at
-from .spatial import ONE, ZERO, f64, quat_rotvec, vec3
+from .spatial import ONE, ZERO, f64, quat, quat_rotvec, vec3
 from .types import DataArrays, ModelArrays, StateArrays
 from .walk_types import (
     NUM_ROLES,
@@ -98,11 +98,10 @@ def accumulate_f_drag(cid: int, model: ModelArrays, cdata: ControllerDataArrays,
 @wp.func
 def accumulate_speed_window(
     cid: int, model: ModelArrays, cmd: CommandArrays, cs: ControllerStateArrays, data: DataArrays, metrics: MetricArrays,
-    t: f64, dt: f64,
+    char_rot: quat, t: f64, dt: f64,
 ):  # fmt: skip
-    """Distances for f_speed's window means [m] (COM speed, character frame, and the commanded speed at
-    time ``t`` [s]), the window's time and the integral of |Delta| [m s]."""
-    char_rot = heading_of(data.body_rot[cid, 0])
+    """Distances for f_speed's window means [m] (COM speed in the character frame ``char_rot``, and the
+    commanded speed at time ``t`` [s]), the window's time and the integral of |Delta| [m s]."""
     com, com_vel = center_of_mass(cid, model, data, data.body_pos[cid, 0])
     v = wp.quat_rotate_inv(char_rot, com_vel)
     command = schedule_at(t, cmd.knot_time, cmd.knot_value, cid % cmd.knot_time.shape[0])
@@ -111,6 +110,21 @@ def accumulate_speed_window(
     metrics.coronal_distance[cid] = metrics.coronal_distance[cid] + v[0] * dt
     metrics.desired_distance[cid] = metrics.desired_distance[cid] + command[0] * dt
     metrics.delta_sum[cid] = metrics.delta_sum[cid] + wp.abs(cs.delta[cid]) * dt
+
+
+@wp.func
+def accumulate_gait_forces(cid: int, model: ModelArrays, data: DataArrays, metrics: MetricArrays, char_rot: quat, dt: f64):
+    """Integrals of the liquid's drag on the whole body along the character frame's forward axis
+    [N s] and of the ground's normal force on all contact points [N s]. Over a steady walk's window
+    their means are the drag the feet's friction must balance and the force that bounds it."""
+    drag = vec3(ZERO, ZERO, ZERO)
+    for i in range(model.body_parent.shape[0]):
+        drag = drag + wp.spatial_bottom(data.body_drag[cid, i])
+    normal = ZERO
+    for j in range(data.contact_normal_force.shape[1]):
+        normal = normal + data.contact_normal_force[cid, j]
+    metrics.drag_force[cid] = metrics.drag_force[cid] + wp.quat_rotate_inv(char_rot, drag)[2] * dt
+    metrics.ground_force[cid] = metrics.ground_force[cid] + normal * dt
 
 
 @wp.func
@@ -128,7 +142,7 @@ def update_metrics(
 ):  # fmt: skip
     """After a physics step: fall detection and (after the warm-up) the objective's terms.
 
-    Reads: state.time, data (poses, twists, qdd, body_drag), cdata (effort, demand, target_accel), cs.delta.
+    Reads: state.time, data (poses, twists, qdd, body_drag, contact_normal_force), cdata (effort, demand, target_accel), cs.delta.
     Writes: metrics; cs.fallen and metrics.fell / fall_time at a fall.
     """
     t = state.time[cid]
@@ -146,4 +160,6 @@ def update_metrics(
     if counted:
         accumulate_f_energ(cid, cdata, metrics, dt)
         accumulate_f_drag(cid, model, cdata, data, metrics, dt)
-        accumulate_speed_window(cid, model, cmd, cs, data, metrics, t, dt)
+        char_rot = heading_of(data.body_rot[cid, 0])
+        accumulate_speed_window(cid, model, cmd, cs, data, metrics, char_rot, t, dt)
+        accumulate_gait_forces(cid, model, data, metrics, char_rot, dt)

@@ -187,3 +187,5 @@ class MetricArrays:
     delta_sum: wp.array(dtype=f64)  # integral of |Delta| [m s] (N,)
     torque_demand: wp.array(dtype=f64)  # integral of the largest |actuator torque| asked for / its limit [s] (N,)
     saturated_time: wp.array(dtype=f64)  # time some actuator torque asked for exceeds its limit [s] (N,)
+    drag_force: wp.array(dtype=f64)  # integral of the whole body's drag along the character's forward axis [N s] (N,)
+    ground_force: wp.array(dtype=f64)  # integral of the ground's normal force on the character [N s] (N,)

@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 from warpwalk import load_controller
-from warpwalk.envelope import (OUT_OF_REACH, SWITCH_RAMP, Cell, envelope_grid, envelope_walks, friction_demand, meets_target,
-                               out_of_reach, run_envelope)  # fmt: skip
+from warpwalk.envelope import (OUT_OF_REACH, SWITCH_RAMP, Cell, beyond_gait, envelope_grid, envelope_walks, friction_demand,
+                               friction_use, gait_friction_demand, meets_target, out_of_reach, run_envelope)  # fmt: skip
 from warpwalk.commands import cli
 from warpwalk.commands.envelope import format_envelope, parse_liquids
 from warpwalk.envelope_plot import plot_envelope
 from warpwalk.liquid import LiquidSchedule, liquid_wrench, load_liquid
 from warpwalk.poses import standing_pose
-from warpwalk.walk import CommandSchedule, run_walks
+from warpwalk.walk import NO_BALLS, CommandSchedule, run_walks, start_walks
 
 SHORT = dict(duration=3.0, window=1.0)  # s: the shortest walks that measure a speed after the 2 s warm-up
 
@@ -113,7 +113,84 @@ def test_cells_are_the_walks_of_their_grid_points(model):
         assert (c.torque_demand, c.saturated_fraction) == (m["mean_torque_demand"][i], m["saturated_fraction"][i])
         assert c.fall_time == (m["fall_time"][i] if m["fell"][i] else None)
         assert c.friction_demand == friction_demand(model, [points[i]])[0]
+        use = friction_use(m["mean_drag_force"][i], m["mean_ground_force"][i], float(model.contact_mu.numpy().min()))
+        assert c.friction_use == use and c.gait_friction_demand == gait_friction_demand(use, c.speed, c.mean_speed)
         assert c.meets_target == meets_target(**dataclasses.asdict(c))
+    assert {c.friction_use for c in cells if c.level == 0.0} == {0.0}  # land: no drag
+    assert all(c.friction_use > 0 for c in cells if c.level > 0.0)
+
+
+def _heading_forward(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Forward (z) component of world vectors v (N, 3) in the heading frame of quaternions rot (N, 4: x, y, z, w):
+    the rotation's twist about y (an angle psi), so forward = v_z cos psi + v_x sin psi... by its rotation matrix."""
+    y, w = rot[:, 1], rot[:, 3]
+    n = np.hypot(y, w)
+    psi = 2.0 * np.arctan2(y / n, w / n)  # heading angle about +y
+    return v[:, 2] * np.cos(psi) + v[:, 0] * np.sin(psi)
+
+
+def test_gait_forces_are_the_window_integrals_of_drag_and_ground_force(model):
+    """metrics.drag_force / ground_force against numpy sums over the bodies' drag (forward in the heading
+    frame) and the contact points' normal forces, step by step after the warm-up."""
+    ctrl = load_controller(model)
+    liquids = [LiquidSchedule.make("seed", level=h, density=rho, viscosity=mu) for h, rho, mu in ((0.75, 1100.0, 4.0), (0.5, 1000.0, 1.0))]
+    warmup, steps, dt = 2.5, 900, model.timestep
+    buf = start_walks(model, ctrl, [CommandSchedule.make(speed=0.6)], liquids, [NO_BALLS], warmup=warmup)
+    buf.advance(round(warmup / dt))
+    drag = ground = 0.0
+    for _ in range(steps):
+        buf.advance(1)
+        d = buf.data
+        drag = drag + _heading_forward(d.body_rot.numpy()[:, 0], d.body_drag.numpy()[:, :, 3:].sum(1)) * dt
+        ground = ground + d.contact_normal_force.numpy().sum(1) * dt
+    assert not buf.cs.fallen.numpy().any()
+    np.testing.assert_allclose(buf.metrics.window_time.numpy(), steps * dt, rtol=1e-12)
+    np.testing.assert_allclose(buf.metrics.drag_force.numpy(), drag, rtol=1e-9)
+    np.testing.assert_allclose(buf.metrics.ground_force.numpy(), ground, rtol=1e-9)
+    assert np.all(drag < 0)  # against the motion: the sign convention (+ forward)
+
+
+def test_mean_ground_force_on_land_is_the_weight(model):
+    """Vertical momentum over a steady land walk's window: the mean normal force is m g (the COM's vertical
+    speed changes by a few cm/s at most over 6 s)."""
+    res = run_walks(model, load_controller(model), duration=10.0, window=6.0, commands=CommandSchedule.make(speed=0.5),
+                    liquid=LiquidSchedule.make("seed", level=0.0))  # fmt: skip
+    m = res.metrics
+    assert not m["fell"][0] and m["mean_drag_force"][0] == 0.0
+    assert m["mean_ground_force"][0] == pytest.approx(model.total_mass * 9.81, rel=2e-3)
+
+
+@pytest.mark.parametrize(
+    "drag, ground, mu, expected",
+    [(-40.0, 500.0, 0.8, 0.1), (0.0, 500.0, 0.8, 0.0), (12.0, 500.0, 0.8, 0.0),  # a push from behind uses none
+     (-40.0, 0.0, 0.8, math.inf), (0.0, 0.0, 0.8, 0.0), (math.nan, 500.0, 0.8, math.nan), (-40.0, math.nan, 0.8, math.nan)],
+)
+def test_friction_use_on_hand_made_means(drag, ground, mu, expected):
+    got = friction_use(drag, ground, mu)
+    assert (math.isnan(got) and math.isnan(expected)) or got == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "use, speed, mean_speed, expected",
+    [(0.3, 0.7, 0.35, 1.2), (0.3, 0.7, 0.7, 0.3), (0.3, 0.7, 0.8, 0.3),  # faster than desired: as walked
+     (0.0, 0.7, 0.0, 0.0), (0.3, 0.7, 0.0, math.inf), (0.3, 0.7, -0.1, math.inf), (0.3, 0.7, math.nan, math.nan),
+     (math.nan, 0.7, 0.5, math.nan)],
+)
+def test_gait_friction_demand_scales_the_use_by_the_squared_speed_ratio(use, speed, mean_speed, expected):
+    got = gait_friction_demand(use, speed, mean_speed)
+    assert (math.isnan(got) and math.isnan(expected)) or got == pytest.approx(expected, rel=1e-12)
+
+
+def test_gait_drag_scales_as_the_squared_speed_in_the_seeds_model(model):
+    """What gait_friction_demand assumes: a walk's motion time-scaled by k has k^2 times its drag (seed's
+    model) and the same buoyancy. Checked on recorded poses of a walk with their velocities scaled."""
+    res = run_walks(model, load_controller(model), duration=3.0, window=1.0, fps=10.0,
+                    commands=CommandSchedule.make(speed=0.5), liquid=LiquidSchedule.make("seed", level=0.75))  # fmt: skip
+    q, qd = res.frames["q"][5:, 0], res.frames["qd"][5:, 0]
+    d1, _, b1, _ = liquid_wrench(model, q, qd, 0.75, 1100.0, 4.0)
+    d2, _, b2, _ = liquid_wrench(model, q, 1.7 * qd, 0.75, 1100.0, 4.0)
+    np.testing.assert_allclose(d2, 1.7**2 * d1, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(b2, b1, rtol=1e-12)
 
 
 LIQUID = dict(level=0.5, density=1200.0, viscosity=1.9, fell=False, failed=False)
@@ -141,17 +218,20 @@ def test_target_on_hand_made_records(record, meets):
     assert meets_target(**record) is meets
 
 
-def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, friction=0.1, **kw) -> Cell:
+def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, friction=0.1, use=0.2, **kw) -> Cell:
     density, viscosity = {"water": (1000.0, 1.0), "1100:4": (1100.0, 4.0)}[liquid]
     measured = dict(speed=speed, level=level, liquid=liquid, density=density, viscosity=viscosity,
                     switch_at=None, fell=fell, fall_time=3.25 if fell else None, failed=False,
                     mean_speed=math.nan if fell else speed * (1 - error), speed_error=math.nan if fell else error,
                     max_stance_slip_m=slip, steps=20, unstable_steps=0, torque_demand=0.6,
-                    saturated_fraction=0.3 if fell else 0.01, friction_demand=friction, **kw)  # fmt: skip
+                    saturated_fraction=0.3 if fell else 0.01, friction_demand=friction,
+                    friction_use=math.nan if fell else use,
+                    gait_friction_demand=gait_friction_demand(math.nan if fell else use, speed, speed * (1 - error)),
+                    **kw)  # fmt: skip
     return Cell(**measured, meets_target=meets_target(**measured))
 
 
-HAND_MADE = [cell("water", 0.3, 0.0, error=0.002), cell("water", 0.3, 0.5, error=0.03),
+HAND_MADE = [cell("water", 0.3, 0.0, error=0.002), cell("water", 0.3, 0.5, error=0.03, use=0.95),  # beyond the gait
              cell("water", 0.7, 0.0, slip=0.007), cell("water", 0.7, 0.5),
              cell("1100:4", 0.3, 0.0), cell("1100:4", 0.3, 0.5, error=0.015),
              cell("1100:4", 0.7, 0.0), cell("1100:4", 0.7, 0.5, fell=True, friction=1.3)]  # fmt: skip
@@ -193,13 +273,16 @@ def test_record_json_is_strict():
 
 def test_table_has_a_matrix_per_liquid_and_the_count():
     report = dict(duration=60.0, switch_at=None, controller="default", window=20.0, cells_meeting_target=5,
-                  cell_count=8, falls=1, cells_out_of_reach=1)  # fmt: skip
+                  cell_count=8, falls=1, cells_out_of_reach=1, cells_beyond_gait=1)  # fmt: skip
     text = format_envelope(report, HAND_MADE)
     lines = text.splitlines()
-    assert lines[-1] == "5/8 cells meet the target, 1 falls, 1 out of reach"
+    assert lines[-1] == "5/8 cells meet the target, 1 falls, 1 out of reach, 1 more beyond the gait"
     assert [c.friction_demand >= OUT_OF_REACH for c in out_of_reach(HAND_MADE)] == [True]
     assert lines.count("out of reach (the drag needs more friction than the feet have, demand >= 1): "
                        "0.7 m/s at 0.5 m (1.30)") == 1  # fmt: skip
+    assert [(c.liquid, c.speed, c.level) for c in beyond_gait(HAND_MADE)] == [("water", 0.3, 0.5)]
+    assert lines.count("beyond the gait (its drag at the desired speed needs more friction than the feet have, "
+                       "demand >= 1): 0.3 m/s at 0.5 m (1.01)") == 1  # fmt: skip
     assert sum(c.meets_target for c in HAND_MADE) == 5
     row = next(i for i, x in enumerate(lines) if x.startswith("1100:4: density 1100 kg/m^3, viscosity ratio 4"))
     assert lines[row + 1].split() == ["speed", "\\", "level", "0", "m", "0.5", "m"]
@@ -221,6 +304,8 @@ def test_plot_writes_the_heat_maps_of_the_cells(tmp_path):
     assert d["fell"]["1100:4"].tolist() == [[False, False], [False, True]]
     assert np.isnan(d["error"]["1100:4"][1, 1]) and d["fall_time"]["1100:4"][1, 1] == 3.25
     assert d["meets"]["water"].tolist() == [[True, False], [False, True]]
+    assert d["beyond_gait"]["water"].tolist() == [[False, True], [False, False]] and not d["beyond_gait"]["1100:4"].any()
+    assert d["gait"]["water"][0, 1] == pytest.approx(0.95 / 0.97**2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["envelope.png"]  # no temporary left
 
 

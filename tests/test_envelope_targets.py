@@ -54,3 +54,6 @@ def test_no_fall_anywhere_on_the_default_grid(model):
                           liquids=parse_liquids("1000:1.3,1300:1.2,1000:1.6,1150:1.5,900:2"))  # fmt: skip
     assert len(cells) == 135
     assert [f"{c.liquid} {c.speed} m/s {c.level} m" for c in cells if c.fell or c.failed] == []
+    # Coulomb friction bounds the mean drag a walk carries: friction_use (measured) stays below 1
+    assert max(c.friction_use for c in cells) < 1.0
+    assert [c.friction_use for c in cells if c.level == 0.0] == [0.0] * 24

@@ -60,6 +60,8 @@ class Cell:
     torque_demand: float  # mean over the walk after the warm-up of the largest actuator torque asked for / its limit
     friction_demand: float  # friction_demand(): >= 1 is out of reach, the feet cannot carry the drag
     saturated_fraction: float  # fraction of that time some actuator torque asked for exceeds its limit
+    friction_use: float  # over the window: the drag against the motion / (mu x the ground's normal force), means
+    gait_friction_demand: float  # gait_friction_demand(): >= 1 is beyond the walk's gait at the desired speed
     meets_target: bool
     drag_model: str = "seed"  # the liquid's (kernels/liquid.py)
 
@@ -111,6 +113,36 @@ def friction_demand(model: Model, grid) -> np.ndarray:
 OUT_OF_REACH = 1.0  # friction_demand from which a cell cannot be walked at steady state
 
 
+def friction_use(mean_drag_force: float, mean_ground_force: float, mu: float) -> float:
+    """The share of the feet's friction a walk spends on the liquid: its mean drag against the motion
+    (minus the forward component [N]) over mu times its mean ground normal force [N]. In a steady
+    walk the ground's mean horizontal force balances the mean drag, and it can be at most mu times
+    the mean normal force, so a walk needs less than 1. 0 without drag, infinite with drag and no ground,
+    NaN where nothing was measured."""
+    if math.isnan(mean_drag_force) or math.isnan(mean_ground_force):
+        return math.nan
+    resist = max(-mean_drag_force, 0.0)
+    if mean_ground_force > 0:
+        return resist / (mu * mean_ground_force)
+    return math.inf if resist > 0 else 0.0
+
+
+def gait_friction_demand(use: float, speed: float, mean_speed: float) -> float:
+    """``friction_use`` of a walk's gait run at the desired ``speed`` instead of its ``mean_speed`` [m/s]:
+    the same motion time-scaled by speed / mean_speed, whose drag (seed's model, proportional to the
+    squared speed of every element) grows by that ratio squared while its normal force stays (with
+    Reynolds drag C_d(Re) falls as the speed grows, so there it is an upper estimate). From 1 up, no
+    walk with that gait reaches the speed; a gait with less drag might (friction_demand is the bound
+    for any gait). NaN where nothing was measured; the use itself where the walk is at speed or faster."""
+    if not math.isfinite(use) or not math.isfinite(mean_speed):
+        return math.nan
+    if use == 0.0:
+        return 0.0
+    if mean_speed <= 0.0:
+        return math.inf
+    return use * max(speed / mean_speed, 1.0) ** 2
+
+
 def envelope_walks(grid, switch_at: float | None = None) -> tuple[list[CommandSchedule], list[LiquidSchedule]]:
     """The commands and liquid schedules of the cells of ``grid`` (``envelope_grid``), one each."""
     start = START_LIQUID
@@ -138,8 +170,10 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
                     **walk_options)  # fmt: skip
     m = res.metrics
     friction = friction_demand(model, grid)
+    mu = float(model.contact_mu.numpy().min())
     cells = []
     for i, (v, h, liq) in enumerate(grid):
+        use = friction_use(float(m["mean_drag_force"][i]), float(m["mean_ground_force"][i]), mu)
         measured = dict(
             speed=v, level=h, liquid=liq.name, density=float(liq.density), viscosity=float(liq.viscosity_in("seed")),
             switch_at=switch_at, fell=bool(m["fell"][i]), fall_time=float(m["fall_time"][i]) if m["fell"][i] else None,
@@ -147,6 +181,7 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
             max_stance_slip_m=float(m["max_stance_slip"][i]), steps=int(m["steps"][i]),
             unstable_steps=int(m["unstable_steps"][i]), torque_demand=float(m["mean_torque_demand"][i]),
             saturated_fraction=float(m["saturated_fraction"][i]), friction_demand=float(friction[i]),
+            friction_use=use, gait_friction_demand=gait_friction_demand(use, v, float(m["mean_speed"][i])),
             drag_model=liq.drag_model,
         )  # fmt: skip
         cells.append(Cell(**measured, meets_target=meets_target(**measured)))
@@ -161,6 +196,13 @@ def count_outcomes(cells: list[Cell]) -> tuple[int, int]:
 def out_of_reach(cells: list[Cell]) -> list[Cell]:
     """The cells whose friction demand says no controller can walk them (``friction_demand``)."""
     return [c for c in cells if c.friction_demand >= OUT_OF_REACH]
+
+
+def beyond_gait(cells: list[Cell]) -> list[Cell]:
+    """The cells that miss the target, are not out of reach, and whose walk's gait could not carry its
+    drag at the desired speed (``gait_friction_demand`` >= OUT_OF_REACH): a gait with less drag is needed."""
+    return [c for c in cells if not c.meets_target and c.friction_demand < OUT_OF_REACH
+            and c.gait_friction_demand >= OUT_OF_REACH]  # fmt: skip
 
 
 def target_json() -> dict:

@@ -13,7 +13,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from .envelope import OUT_OF_REACH, Cell, matrices
+from .envelope import OUT_OF_REACH, Cell, beyond_gait, matrices
 from .plots import DPI, save_figure
 
 PANEL = (5.0, 4.0)  # inches per liquid panel: 500 x 400 px
@@ -27,7 +27,8 @@ def envelope_plot_data(cells: list[Cell]) -> dict:
     """Per liquid (keys: its name) the matrices (speeds x levels) of the plot: ``error`` |speed error|
     [%] (NaN: not measured), ``slip`` max stance slip [mm], ``fell`` and ``meets`` (bool), ``fall_time``
     [s] (NaN: no fall), ``saturated`` [%] of the time some torque asked for exceeds its limit, ``friction`` the friction
-    demand (``friction_demand``: >= 1 out of reach); and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
+    demand (``friction_demand``: >= 1 out of reach), ``gait`` the walk's gait friction demand
+    (``gait_friction_demand``) and ``beyond_gait`` (bool, ``beyond_gait``); and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
     m = matrices(cells)
 
     def each(f, dtype=float):
@@ -44,6 +45,8 @@ def envelope_plot_data(cells: list[Cell]) -> dict:
         "meets": each(lambda c: c.meets_target, bool),
         "saturated": each(lambda c: 100 * c.saturated_fraction),
         "friction": each(lambda c: c.friction_demand),
+        "gait": each(lambda c: c.gait_friction_demand),
+        "beyond_gait": each(lambda c: bool(beyond_gait([c])), bool),
     }
 
 
@@ -74,6 +77,9 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
             if d["friction"][name][i, j] >= OUT_OF_REACH:
                 ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor="white", linewidth=0))
                 text += f"\nout of reach\nfriction x{d['friction'][name][i, j]:.2f}"
+            elif d["beyond_gait"][name][i, j]:
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="..", edgecolor="white", linewidth=0))
+                text += f"\nbeyond gait\nfriction x{d['gait'][name][i, j]:.2f}"
             ax.text(j, i, text, ha="center", va="center", fontsize=8, color="white",
                     bbox=dict(boxstyle="round,pad=0.15", facecolor="black", alpha=0.45, linewidth=0))  # fmt: skip
         ax.set_xticks(range(len(d["levels"])), [f"{h:g}" for h in d["levels"]])
@@ -87,6 +93,7 @@ def plot_envelope(cells: list[Cell], path, title: str, window: float) -> dict:
     fig.colorbar(image, ax=axes[:n].tolist(), label=f"|speed error| over the last {window:g} s [%]", extend="both")
     fig.suptitle(f"{title}: |speed error| and max stance slip per cell\nX: fell (limit: % of the time a torque asked "
                  "for exceeds its limit); red frame: misses the target\nhatched: out of reach, the drag of the standing "
-                 "pose at that speed needs more friction than the feet have")  # fmt: skip
+                 "pose at that speed needs more friction than the feet have;\ndotted: beyond the gait, its drag at the "
+                 "desired speed (time-scaled) needs more friction than the feet have")  # fmt: skip
     save_figure(fig, path)
     return d

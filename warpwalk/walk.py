@@ -246,6 +246,8 @@ def _metric_dict(buf: WalkBuffers) -> dict[str, np.ndarray]:
     m["mean_delta"] = m["delta_sum"] / win
     m["mean_torque_demand"] = m["torque_demand"] / win
     m["saturated_fraction"] = m["saturated_time"] / win
+    m["mean_drag_force"] = m["drag_force"] / win
+    m["mean_ground_force"] = m["ground_force"] / win
     m["steps"] = cs.steps.numpy().copy()
     m["delta"] = cs.delta.numpy().copy()
     m["failed"] = state.failed

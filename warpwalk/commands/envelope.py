@@ -7,8 +7,8 @@ import math
 import time
 
 from .. import __version__, limits, ranges
-from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, OUT_OF_REACH, START_LIQUID, SWITCH_RAMP, Cell, count_outcomes,
-                       matrices, out_of_reach, run_envelope, target_json)  # fmt: skip
+from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, OUT_OF_REACH, START_LIQUID, SWITCH_RAMP, Cell, beyond_gait,
+                       count_outcomes, matrices, out_of_reach, run_envelope, target_json)  # fmt: skip
 from ..errors import UserError
 from ..liquid import LiquidPreset, load_liquid
 from ..model import load_character
@@ -120,6 +120,7 @@ def run_envelope_command(args) -> tuple[dict, list[Cell]]:
         "falls": falls,
         "cells_out_of_reach": len(out_of_reach(cells)),
         "out_of_reach_friction_demand": OUT_OF_REACH,
+        "cells_beyond_gait": len(beyond_gait(cells)),
         "cell_count": len(cells),
         "wall_seconds": wall,
         "warpwalk_version": __version__,
@@ -164,8 +165,13 @@ def format_envelope(report: dict, cells: list[Cell]) -> str:
         far = [f"{c.speed:g} m/s at {c.level:g} m ({c.friction_demand:.2f})" for c in out_of_reach(grid.ravel())]
         if far:
             lines.append(f"out of reach (the drag needs more friction than the feet have, demand >= 1): {', '.join(far)}")
+        gait = [f"{c.speed:g} m/s at {c.level:g} m ({c.gait_friction_demand:.2f})" for c in beyond_gait(grid.ravel())]
+        if gait:
+            lines.append("beyond the gait (its drag at the desired speed needs more friction than the feet have, "
+                         f"demand >= 1): {', '.join(gait)}")  # fmt: skip
     lines += ["", f"{report['cells_meeting_target']}/{report['cell_count']} cells meet the target, "
-              f"{report['falls']} falls, {report['cells_out_of_reach']} out of reach"]  # fmt: skip
+              f"{report['falls']} falls, {report['cells_out_of_reach']} out of reach, "
+              f"{report['cells_beyond_gait']} more beyond the gait"]  # fmt: skip
     if "plot" in report:
         lines.append(f"wrote {report['plot']}")
     return "\n".join(lines)
