@@ -142,6 +142,9 @@ def test_penalty_notes():
     assert O.penalty_notes(cell, {"f_balance": 1e15, "fell": 0.0, "failed": 1.0}) == [
         "balance penalty: failed (non-finite state)"]
     assert O.penalty_notes(cell, {"distance": 1.0}) == []  # another objective's metrics
+    for nothing in (None, math.nan):  # a best walk that fell within its warm-up (a sweep's summary line)
+        assert O.penalty_notes(cell, {"f_speed": 1e10, "f_balance": 1e15, "fell": 1.0, "mean_speed": nothing}) == [
+            "speed penalty: no mean speed (the walk ended within its warm-up)", "balance penalty: fell"]  # fmt: skip
 
 
 def _one_walk_step(model, ctrl, cmds, liquid, q0, qd0):

@@ -195,11 +195,16 @@ def outcome(fitness) -> str:
 
 def penalty_notes(cell: dict, metrics: dict) -> list[str]:
     """Why a candidate's fitness carries the speed or balance penalty, from its recorded metrics
-    (none for another objective's metrics)."""
+    (none for another objective's metrics; a mean speed of None or NaN: the walk ended within its
+    warm-up, nothing was measured)."""
     notes = []
     if metrics.get("f_speed") and "mean_speed" in metrics:
-        off = abs(metrics["mean_speed"] - cell["speed"]) / abs(cell["speed"])
-        notes.append(f"speed penalty: mean speed {metrics['mean_speed']:.3f} m/s, {100 * off:.1f} % off (> {100 * SPEED_TOLERANCE:g} %)")
+        speed = metrics["mean_speed"]
+        if speed is None or not math.isfinite(speed):
+            notes.append("speed penalty: no mean speed (the walk ended within its warm-up)")
+        else:
+            off = abs(speed - cell["speed"]) / abs(cell["speed"])
+            notes.append(f"speed penalty: mean speed {speed:.3f} m/s, {100 * off:.1f} % off (> {100 * SPEED_TOLERANCE:g} %)")
     if metrics.get("f_balance"):
         why = ("failed (non-finite state)" if metrics.get("failed") else "fell" if metrics.get("fell") else
                f"{metrics.get('unstable_steps', 0):.0f} unstable steps")  # fmt: skip
