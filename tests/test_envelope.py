@@ -122,7 +122,7 @@ def test_cells_are_the_walks_of_their_grid_points(model):
 
 def _heading_forward(rot: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Forward (z) component of world vectors v (N, 3) in the heading frame of quaternions rot (N, 4: x, y, z, w):
-    the rotation's twist about y (an angle psi), so forward = v_z cos psi + v_x sin psi... by its rotation matrix."""
+    the rotation's twist about y by an angle psi takes z to (sin psi, 0, cos psi), so forward = v_x sin psi + v_z cos psi."""
     y, w = rot[:, 1], rot[:, 3]
     n = np.hypot(y, w)
     psi = 2.0 * np.arctan2(y / n, w / n)  # heading angle about +y
