@@ -292,11 +292,6 @@ PAPER_COMBINED = Path(__file__).resolve().parents[1] / "configs" / "controller" 
 PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35), (0.3, 0.5), (0.3, 1.0), (0.5, 0.25))
 
 
-# its sets were optimized on the default controller before the pelvis pitch in drag (2026-12-24), which
-# slows the 0.7 m/s walk in 1 m to 2.3 % (docs/paper_study.md): the study is to be rerun on the final default
-SLOW_SINCE_THE_PELVIS_PITCH = ((0.7, 1.0),)
-
-
 @pytest.fixture(scope="module")
 def paper_walks(model):
     assert set(PAPER_WALKS) <= set(CHECK_CELLS)
@@ -304,23 +299,18 @@ def paper_walks(model):
 
 
 def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
-    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study, docs/paper_study.md),
-    walked 60 s from standing in water: no fall and the speed within 1 % over the last 20 s, on grid keys,
-    between them, and where the seed's rules fall or run slow."""
+    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study rerun on the shipped
+    default, docs/paper_study.md), walked 60 s from standing in water: no fall and the speed within 1 % over
+    the last 20 s, on grid keys (the deep fast one included), between them, and where the seed's rules fell
+    or ran slow."""
     assert [r for r in paper_walks if r["fell"]] == []
-    assert [r for r in paper_walks if (r["speed"], r["level"]) not in SLOW_SINCE_THE_PELVIS_PITCH
-            and not r["speed_error"] <= 0.01] == []  # fmt: skip
-
-
-@pytest.mark.xfail(strict=True, reason="0.7 m/s in 1 m: 2.3 % slow since the pelvis pitch in drag; rerun the study")
-def test_the_shipped_combined_controller_tracks_the_deep_fast_key(paper_walks):
-    slow = [r for r in paper_walks if (r["speed"], r["level"]) in SLOW_SINCE_THE_PELVIS_PITCH]
-    assert len(slow) == 1 and slow[0]["speed_error"] <= 0.01
+    assert [(r["speed"], r["level"]) for r in paper_walks if not r["speed_error"] <= 0.01] == []
 
 
 def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
-    """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s (docs/paper_study)."""
-    study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
+    """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study's
+    rerun on the shipped default (docs/paper_study/rerun)."""
+    study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "rerun" / "sweeps"
     out = tmp_path / "combined.toml"
     combine([study / "paper", study / "paper_deep"], out)
     assert load_controller_config(out) == load_controller_config(PAPER_COMBINED)
