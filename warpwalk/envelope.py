@@ -198,11 +198,15 @@ def out_of_reach(cells: list[Cell]) -> list[Cell]:
     return [c for c in cells if c.friction_demand >= OUT_OF_REACH]
 
 
+def is_beyond_gait(c: Cell) -> bool:
+    """The cell misses the target, is not out of reach, and its walk's gait could not carry its drag at
+    the desired speed (``gait_friction_demand`` >= OUT_OF_REACH): a gait with less drag is needed."""
+    return not c.meets_target and c.friction_demand < OUT_OF_REACH and c.gait_friction_demand >= OUT_OF_REACH
+
+
 def beyond_gait(cells: list[Cell]) -> list[Cell]:
-    """The cells that miss the target, are not out of reach, and whose walk's gait could not carry its
-    drag at the desired speed (``gait_friction_demand`` >= OUT_OF_REACH): a gait with less drag is needed."""
-    return [c for c in cells if not c.meets_target and c.friction_demand < OUT_OF_REACH
-            and c.gait_friction_demand >= OUT_OF_REACH]  # fmt: skip
+    """The cells of ``cells`` that are beyond their walk's gait (``is_beyond_gait``)."""
+    return [c for c in cells if is_beyond_gait(c)]
 
 
 def target_json() -> dict:

@@ -13,7 +13,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from .envelope import OUT_OF_REACH, Cell, beyond_gait, matrices
+from .envelope import OUT_OF_REACH, Cell, is_beyond_gait, matrices
 from .plots import DPI, save_figure
 
 PANEL = (5.0, 4.0)  # inches per liquid panel: 500 x 400 px
@@ -28,7 +28,7 @@ def envelope_plot_data(cells: list[Cell]) -> dict:
     [%] (NaN: not measured), ``slip`` max stance slip [mm], ``fell`` and ``meets`` (bool), ``fall_time``
     [s] (NaN: no fall), ``saturated`` [%] of the time some torque asked for exceeds its limit, ``friction`` the friction
     demand (``friction_demand``: >= 1 out of reach), ``gait`` the walk's gait friction demand
-    (``gait_friction_demand``) and ``beyond_gait`` (bool, ``beyond_gait``); and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
+    (``gait_friction_demand``) and ``beyond_gait`` (bool, ``is_beyond_gait``); and ``liquids`` (name, density [kg/m^3], viscosity ratio), ``speeds`` [m/s], ``levels`` [m]."""
     m = matrices(cells)
 
     def each(f, dtype=float):
@@ -46,7 +46,7 @@ def envelope_plot_data(cells: list[Cell]) -> dict:
         "saturated": each(lambda c: 100 * c.saturated_fraction),
         "friction": each(lambda c: c.friction_demand),
         "gait": each(lambda c: c.gait_friction_demand),
-        "beyond_gait": each(lambda c: bool(beyond_gait([c])), bool),
+        "beyond_gait": each(is_beyond_gait, bool),
     }
 
 
