@@ -112,8 +112,22 @@ def measure(sweep_dirs: list[Path], fps: float) -> dict:
     for d in sweep_dirs:
         r, m, x = sweep_rows(model, d, fps)
         rows, missing, mismatch, conv = rows + r, missing + m, mismatch + [x], conv + convergence(d)
-    return {"sweeps": [str(d) for d in sweep_dirs], "fps": fps, "rows": rows, "missing": missing,
+    return {"sweeps": [str(d) for d in sweep_dirs], "fps": fps, "rows": once_per_walk(rows), "missing": missing,
             "replay_mismatch": max(mismatch), "convergence": conv}  # fmt: skip
+
+
+def once_per_walk(rows: list[dict]) -> list[dict]:
+    """The rows without the default controller's repeats: sweeps that share a cell and its walks walk it
+    alike (the walks are deterministic), so its first row stands for them."""
+    seen, out = set(), []
+    for r in rows:
+        if r["criterion"] == BASELINE:
+            key = (r["speed"], r["level"], r["walks"])
+            if key in seen:
+                continue
+            seen.add(key)
+        out.append(r)
+    return out
 
 
 def chosen(rows: list[dict]) -> list[dict]:

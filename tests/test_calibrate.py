@@ -8,6 +8,7 @@ import io
 import json
 import os
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -93,10 +94,18 @@ def test_resume_and_refusals(calibration, capsys):
 
 def test_the_committed_calibration_of_the_seed_study():
     """docs/paper_study/calibration (warpwalk calibrate of configs/sweeps/paper.toml at its 100 generations):
-    its norms.toml is calibration_norms of its best files, one run per single criterion and cell of the sweep."""
+    its norms.toml is calibration_norms of its best files, one run per single criterion and cell of the sweep,
+    and paper.toml carries those constants (to 0.1). The calibration ran while paper.toml still had the
+    12-generation constants, which its single-criterion runs carry along unused in their ranking."""
     root = Path(__file__).resolve().parents[1]
     d = root / "docs" / "paper_study" / "calibration"
     norms = tomllib.loads((d / NORMS_FILE).read_text())
     assert calibration_norms(d)["norms"] == norms and set(norms) == set(NORMS)
-    derived = parse_sweep(tomllib.loads(calibration_sweep(root / "configs" / "sweeps" / "paper.toml", 100, "paper.toml")), "t")
-    assert load_sweep(d / CALIBRATION) == derived and len(expand_grid(derived)) == 28
+    paper = root / "configs" / "sweeps" / "paper.toml"
+    assert {k: v for k, v in load_sweep(paper).problem.items() if k in NORMS} == {k: round(v, 1) for k, v in norms.items()}
+    derived = parse_sweep(tomllib.loads(calibration_sweep(paper, 100, "paper.toml")), "t")
+    committed = load_sweep(d / CALIBRATION)
+    assert {k: round(v, 1) for k, v in committed.problem.items() if k in NORMS} == {
+        "norm_energy": 199.9, "norm_accel": 221.0, "norm_drag": 19.8}  # fmt: skip
+    assert committed.problem | {k: derived.problem[k] for k in NORMS} == derived.problem
+    assert replace(committed, problem=derived.problem) == derived and len(expand_grid(derived)) == 28

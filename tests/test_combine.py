@@ -299,7 +299,7 @@ def paper_walks(model):
 
 
 def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
-    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study rerun on the shipped
+    """configs/controller/paper_combined.toml (warpwalk combine of the seed's study run on the shipped
     default, docs/paper_study.md), walked 60 s from standing in water: no fall and the speed within 1 % over
     the last 20 s, on grid keys (the deep fast one included), between them, and where the seed's rules fell
     or ran slow."""
@@ -308,9 +308,9 @@ def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
 
 
 def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
-    """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study's
-    rerun on the shipped default (docs/paper_study/rerun)."""
-    study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "rerun" / "sweeps"
+    """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study on
+    the shipped default (docs/paper_study/sweeps)."""
+    study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
     out = tmp_path / "combined.toml"
     combine([study / "paper", study / "paper_deep"], out)
     assert load_controller_config(out) == load_controller_config(PAPER_COMBINED)

@@ -86,6 +86,16 @@ def test_shipped_sweeps_load():
     assert {(tuple(c["weights"]), c["speed"]) for c in expand_grid(load_sweep(SWEEPS / "paper_mid.toml"))} == {((3.0, 6.0, 1.0), 0.5)}
 
 
+def test_the_committed_study_ran_the_shipped_sweep_files():
+    """Each sweep of the seed's study under docs/paper_study/sweeps ran configs/sweeps/<its name>.toml as
+    shipped (grid, budget, walks, normalization), so rerunning that file reproduces it."""
+    study = SWEEPS.parents[1] / "docs" / "paper_study" / "sweeps"
+    names = sorted(p.name for p in study.iterdir())
+    assert names == ["paper", "paper_criteria", "paper_criteria_deep", "paper_deep", "paper_mid", "paper_prose_weights"]
+    for name in names:
+        assert load_sweep(study / name / "config.toml") == load_sweep(SWEEPS / f"{name}.toml"), name
+
+
 def test_problem_defaults_to_the_walking_objective(tmp_path):
     text = TOY.replace('evaluate = "sweep_toy:evaluate"\nspace = "sweep_toy:space"\n', "")
     problem = load_sweep(write(tmp_path, text)).problem
