@@ -163,19 +163,36 @@ def test_paper_study_of_a_sweep(tiny_sweep, tmp_path):
         assert c["converged"] is None or c["passes"] <= c["converged"] <= c["generations"]
 
 
-def test_paper_study_chooses_the_passing_run_of_a_cell():
-    """paper_study.chosen: a (criterion, speed, level) in several sweeps shows its passing run, else the last."""
+def _paper_study_module():
     spec = importlib.util.spec_from_file_location("paper_study", Path(__file__).parents[1] / "benchmarks" / "paper_study.py")
     study = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(study)
+    return study
 
-    def row(crit, level, walks, result):
-        return {"criterion": crit, "speed": 0.7, "level": level, "walks": walks, "outcome": result}
 
-    rows = [row("f(3,6,1)", 0.75, "10/2", "speed penalty"), row("f(3,6,1)", 0.5, "10/2", "no penalty"),
-            row("default controller", 0.75, "10/2", "not optimized"), row("f(3,6,1)", 0.75, "20/10", "no penalty"),
-            row("f(3,6,1)", 0.5, "20/10", "no penalty"), row("default controller", 0.75, "20/10", "not optimized"),
-            row("f(1,0,0)", 0.75, "20/10", "speed penalty")]  # fmt: skip
+def _row(crit, level, walks, result):
+    return {"criterion": crit, "speed": 0.7, "level": level, "walks": walks, "outcome": result}
+
+
+def test_paper_study_lists_the_default_controller_once_per_walk():
+    """paper_study.once_per_walk: sweeps sharing a cell and its walks walk the default alike; one row of it
+    stays per (speed, level, walks), every optimized row stays."""
+    study = _paper_study_module()
+    rows = [_row("f(3,6,1)", 0.25, "10/2", "no penalty"), _row("default controller", 0.25, "10/2", "not optimized"),
+            _row("f(1,0,0)", 0.25, "10/2", "no penalty"), _row("default controller", 0.25, "10/2", "not optimized"),
+            _row("default controller", 0.25, "20/10", "not optimized"), _row("f(1,0,0)", 0.25, "10/2", "no penalty")]  # fmt: skip
+    kept = study.once_per_walk(rows)
+    assert kept == [rows[0], rows[1], rows[2], rows[4], rows[5]] and kept[1] is rows[1]
+
+
+def test_paper_study_chooses_the_passing_run_of_a_cell():
+    """paper_study.chosen: a (criterion, speed, level) in several sweeps shows its passing run, else the last."""
+    study = _paper_study_module()
+
+    rows = [_row("f(3,6,1)", 0.75, "10/2", "speed penalty"), _row("f(3,6,1)", 0.5, "10/2", "no penalty"),
+            _row("default controller", 0.75, "10/2", "not optimized"), _row("f(3,6,1)", 0.75, "20/10", "no penalty"),
+            _row("f(3,6,1)", 0.5, "20/10", "no penalty"), _row("default controller", 0.75, "20/10", "not optimized"),
+            _row("f(1,0,0)", 0.75, "20/10", "speed penalty")]  # fmt: skip
     picked = {(r["criterion"], r["level"]): r["walks"] for r in study.chosen(rows)}
     assert picked == {("f(3,6,1)", 0.75): "20/10", ("f(3,6,1)", 0.5): "10/2", ("default controller", 0.75): "20/10",
                       ("f(1,0,0)", 0.75): "20/10"}  # fmt: skip
