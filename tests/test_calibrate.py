@@ -109,3 +109,13 @@ def test_the_committed_calibration_of_the_seed_study():
         "norm_energy": 199.9, "norm_accel": 221.0, "norm_drag": 19.8}  # fmt: skip
     assert committed.problem | {k: derived.problem[k] for k in NORMS} == derived.problem
     assert replace(committed, problem=derived.problem) == derived and len(expand_grid(derived)) == 28
+
+
+def test_the_committed_calibration_check_on_the_shipped_controller():
+    """docs/paper_study/calibration_check (warpwalk calibrate of configs/sweeps/paper.toml as shipped, on the
+    shipped controller, after the study): its norms.toml is calibration_norms of its best files."""
+    root = Path(__file__).resolve().parents[1]
+    d = root / "docs" / "paper_study" / "calibration_check"
+    assert calibration_norms(d)["norms"] == tomllib.loads((d / NORMS_FILE).read_text())
+    derived = parse_sweep(tomllib.loads(calibration_sweep(root / "configs" / "sweeps" / "paper.toml", 100, "paper.toml")), "t")
+    assert load_sweep(d / CALIBRATION) == derived
