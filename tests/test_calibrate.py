@@ -92,18 +92,25 @@ def test_resume_and_refusals(calibration, capsys):
     assert (out / NORMS_FILE).read_bytes() == before[out / NORMS_FILE]
 
 
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "configs" / "sweeps" / "paper.toml"
+
+
+def _paper_calibration_sweep():
+    """The single-criterion sweep warpwalk calibrate derives from the shipped paper.toml at its 100 generations."""
+    return parse_sweep(tomllib.loads(calibration_sweep(PAPER, 100, "paper.toml")), "t")
+
+
 def test_the_committed_calibration_of_the_seed_study():
     """docs/paper_study/calibration (warpwalk calibrate of configs/sweeps/paper.toml at its 100 generations):
     its norms.toml is calibration_norms of its best files, one run per single criterion and cell of the sweep,
     and paper.toml carries those constants (to 0.1). The calibration ran while paper.toml still had the
     12-generation constants, which its single-criterion runs carry along unused in their ranking."""
-    root = Path(__file__).resolve().parents[1]
-    d = root / "docs" / "paper_study" / "calibration"
+    d = ROOT / "docs" / "paper_study" / "calibration"
     norms = tomllib.loads((d / NORMS_FILE).read_text())
     assert calibration_norms(d)["norms"] == norms and set(norms) == set(NORMS)
-    paper = root / "configs" / "sweeps" / "paper.toml"
-    assert {k: v for k, v in load_sweep(paper).problem.items() if k in NORMS} == {k: round(v, 1) for k, v in norms.items()}
-    derived = parse_sweep(tomllib.loads(calibration_sweep(paper, 100, "paper.toml")), "t")
+    assert {k: v for k, v in load_sweep(PAPER).problem.items() if k in NORMS} == {k: round(v, 1) for k, v in norms.items()}
+    derived = _paper_calibration_sweep()
     committed = load_sweep(d / CALIBRATION)
     assert {k: round(v, 1) for k, v in committed.problem.items() if k in NORMS} == {
         "norm_energy": 199.9, "norm_accel": 221.0, "norm_drag": 19.8}  # fmt: skip
@@ -114,8 +121,6 @@ def test_the_committed_calibration_of_the_seed_study():
 def test_the_committed_calibration_check_on_the_shipped_controller():
     """docs/paper_study/calibration_check (warpwalk calibrate of configs/sweeps/paper.toml as shipped, on the
     shipped controller, after the study): its norms.toml is calibration_norms of its best files."""
-    root = Path(__file__).resolve().parents[1]
-    d = root / "docs" / "paper_study" / "calibration_check"
+    d = ROOT / "docs" / "paper_study" / "calibration_check"
     assert calibration_norms(d)["norms"] == tomllib.loads((d / NORMS_FILE).read_text())
-    derived = parse_sweep(tomllib.loads(calibration_sweep(root / "configs" / "sweeps" / "paper.toml", 100, "paper.toml")), "t")
-    assert load_sweep(d / CALIBRATION) == derived
+    assert load_sweep(d / CALIBRATION) == _paper_calibration_sweep()
