@@ -65,8 +65,8 @@ def controller_prefix(
     row = cid % liquid.knot_time.shape[0]
     dt = model.timestep
     for r in range(reps):
-        level = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, row)[0]
-        w = make_walker(cid, model, ctrl, cmd, cs, state, data, level)
+        liquid_now = schedule_at(state.time[cid], liquid.knot_time, liquid.knot_value, row)
+        w = make_walker(cid, model, ctrl, cmd, cs, state, data, liquid_now, liquid.drag_model[row])
         if stages >= 2:
             w = set_stance(w, ctrl, cs, data, advance_phase(w, model, ctrl, cs, state, data, metrics))
         if stages >= 3:
@@ -91,7 +91,7 @@ def controller_prefix(
             cdata.demand[cid] = torque_demand(cid, model, data)
         if stages >= 12:
             observe(w, cs, dt)
-            cs.phase[cid] = w.phase + dt / param(cid, ctrl, P_STEP_TIME)
+            cs.phase[cid] = w.phase + dt / param(w, ctrl, P_STEP_TIME)
             cdata.target_accel[cid] = target_acceleration(w, ctrl, cs, cdata, dt)
 
 

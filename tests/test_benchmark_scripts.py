@@ -17,3 +17,16 @@ def test_benchmark_script_imports(path, monkeypatch):
     spec.loader.exec_module(module)
     assert callable(getattr(module, "main", None)), f"{path.name} has no main()"
     sys.modules.pop(spec.name, None)
+
+
+def test_controller_stages_runs(monkeypatch, capsys):
+    """benchmarks/controller_stages.py (a copy of eval_walk_controller's stage calls) still builds and runs:
+    one row per stage and a positive total."""
+    spec = importlib.util.spec_from_file_location("benchmark_controller_stages", BENCHMARKS / "controller_stages.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    monkeypatch.setattr(sys, "argv", ["controller_stages.py", "--candidates", "2", "--reps", "1", "--repeat", "1"])
+    module.main()
+    out = capsys.readouterr().out
+    assert all(name in out for name in module.STAGES)
+    assert float(out.strip().splitlines()[-1].split()[-1]) > 0.0
