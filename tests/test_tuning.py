@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from warpwalk import tuning
+from warpwalk.errors import UserError
 
 
 def walks(**kw):
@@ -24,6 +25,18 @@ def test_fitness_terms_by_hand():
     # a walk that went non-finite: the worst fall, and every other term at its cap, whatever its metrics
     nan = walks(failed=[True, False], speed_error=[np.nan, 0.0], max_stance_slip=[np.nan, 0.001], delta=[np.nan, 0.0])
     assert tuning.robustness_fitness(nan, 12.0) == pytest.approx([200.0 + 20.0 + 20.0 + 2.0])
+
+
+def test_speed_error_cap():
+    """problem.speed_error_cap bounds the speed term (and is a fall's speed term); bad values are one-line errors."""
+    assert tuning.robustness_fitness(walks(speed_error=[0.005, 0.5]), 12.0, 60.0) == pytest.approx([0.5 + 50.0])
+    assert tuning.robustness_fitness(walks(speed_error=[0.005, 0.7]), 12.0, 60.0) == pytest.approx([0.5 + 60.0])
+    assert tuning.robustness_fitness(walks(fell=[True, False], fall_time=[3.0, -1.0]), 12.0, 60.0) == pytest.approx([175.0 + 60.0])
+    assert tuning.speed_error_cap({}) == tuning.SPEED_ERROR_CAP == 20.0
+    assert tuning.speed_error_cap({"speed_error_cap": 45}) == 45.0
+    for bad in (0, -1.0, float("nan"), "20", True):
+        with pytest.raises(UserError, match="problem.speed_error_cap: must be a positive number"):
+            tuning.space({"scenarios": [[0.5, 0.0]], "duration": 3.0, "window": 1.0, "speed_error_cap": bad}, {})
 
 
 def test_evaluate_walks_every_scenario(model):

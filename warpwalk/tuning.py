@@ -7,7 +7,8 @@ level m] in water, or [speed m/s, level m, density kg/m^3, viscosity ratio],
 from a standing start). Minimized, summed over scenarios:
 
     100 * fell * (1 + time left / duration)      # falling, and falling early (a failed, non-finite walk: 200)
-    + min(speed error / 1 %, 20)                 # mean speed over the last ``window`` s
+    + min(speed error / 1 %, cap)                # mean speed over the last ``window`` s (cap: the
+                                                 # problem's ``speed_error_cap``, default 20)
     + min(max(0, slip - 3 mm) / 1 mm, 20)        # largest stance-foot slide in a step
     + min(unstable steps, 20)
     + 2 |Delta| / 0.09                           # prefer an unsaturated IPM offset
@@ -21,11 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import PARAM_NAMES
+from .errors import UserError
 from .liquid import LiquidSchedule
 from .objective import check_problem_keys, problem_controller
 from .walk import CommandSchedule, run_walks
 
-PROBLEM_KEYS = ("controller", "duration", "window", "scenarios")  # the [problem] keys read here
+PROBLEM_KEYS = ("controller", "duration", "window", "scenarios", "speed_error_cap")  # the [problem] keys read here
 # (parameter, lower, upper)
 TUNED_PARAMS = (
     ("step_time", 0.45, 0.75),
@@ -73,21 +75,34 @@ def _layout(ctrl):
 def space(problem: dict, cell: dict) -> dict:
     """The tuned vector: controller scalars and trajectory knots, from the controller file's values."""
     check_problem_keys(problem, PROBLEM_KEYS)
+    speed_error_cap(problem)
     _, ctrl = problem_controller(problem)
     names, x0, lo, hi = _layout(ctrl)
     return {"names": names, "x0": x0, "lower": lo, "upper": hi, "sigma0": 0.1}
 
 
-def robustness_fitness(m: dict, duration: float) -> np.ndarray:
-    """The module docstring's fitness per row of walk metrics ``m`` (arrays (candidates, scenarios))."""
+SPEED_ERROR_CAP = 20.0  # default of problem["speed_error_cap"]: the speed term's largest value per scenario
+
+
+def robustness_fitness(m: dict, duration: float, speed_cap: float = SPEED_ERROR_CAP) -> np.ndarray:
+    """The module docstring's fitness per row of walk metrics ``m`` (arrays (candidates, scenarios)); the
+    speed term of a walk that falls is ``speed_cap``."""
     failed = np.asarray(m["failed"], bool)
     down = np.asarray(m["fell"], bool) | failed
     left = np.where(failed, duration, np.where(m["fell"], duration - m["fall_time"], 0.0)) / duration
     fell = 100.0 * down * (1.0 + left)
-    speed = np.where(down, 20.0, np.minimum(m["speed_error"] / 0.01, 20.0))
+    speed = np.where(down, speed_cap, np.minimum(m["speed_error"] / 0.01, speed_cap))
     slip = np.where(failed, 20.0, np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0))
     delta = np.where(failed, 2.0, 2.0 * np.abs(m["delta"]) / 0.09)
     return (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
+
+
+def speed_error_cap(problem: dict) -> float:
+    """problem["speed_error_cap"] (default SPEED_ERROR_CAP), a positive number."""
+    cap = problem.get("speed_error_cap", SPEED_ERROR_CAP)
+    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not np.isfinite(cap) or cap <= 0:
+        raise UserError(f"problem.speed_error_cap: must be a positive number, got {cap!r}")
+    return float(cap)
 
 
 def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
@@ -104,7 +119,7 @@ def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
         knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0),
     )  # fmt: skip
     m = {k: v.reshape(len(X), s) for k, v in res.metrics.items() if np.ndim(v) == 1}
-    fitness = robustness_fitness(m, duration)
+    fitness = robustness_fitness(m, duration, speed_error_cap(problem))
     return [
         {"fitness": float(f), "falls": float(m["fell"][i].sum()), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
          "max_speed_error": float(m["speed_error"][i].max())}  # fmt: skip
