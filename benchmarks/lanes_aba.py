@@ -123,10 +123,10 @@ def kin_only(model: ModelArrays, state: StateArrays, data: DataArrays, nsteps: i
 '''
 
 
-def lanes_module(lanes: int, where: Path):
-    """The probe kernels for ``lanes`` candidates per thread, as an imported module."""
-    path = where / f"lanes_probe_{lanes}.py"
-    path.write_text(SOURCE.replace("@L@", str(lanes)))
+def lanes_module(lanes: int, where: Path, source: str = SOURCE, stem: str = "lanes_probe"):
+    """The probe kernels of ``source`` for ``lanes`` candidates per thread (its @L@), as an imported module."""
+    path = where / f"{stem}_{lanes}.py"
+    path.write_text(source.replace("@L@", str(lanes)))
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[path.stem] = mod
