@@ -43,7 +43,7 @@ def drag_narrowing(w: Walker, ctrl: ControllerArrays) -> f64:
     return ONE / (ONE + (s * s) * (s * s))
 
 
-@wp.func
+@wp.func(inline=True)
 def swing_ankle_target(
     w: Walker, ctrl: ControllerArrays, cs: ControllerStateArrays, phase: f64, com: vec3, hip: vec3, stance_foot_y: f64,
 ):  # fmt: skip
@@ -112,7 +112,7 @@ def update_manual_weight(w: Walker, model: ModelArrays, ctrl: ControllerArrays, 
     cs.manual_weight[cid] = cs.manual_weight[cid] + wp.clamp(goal - cs.manual_weight[cid], -rate, rate)
 
 
-@wp.func
+@wp.func(inline=True)
 def compute_swing_ik(
     w: Walker, model: ModelArrays, ctrl: ControllerArrays, cs: ControllerStateArrays, cdata: ControllerDataArrays,
     data: DataArrays,

@@ -43,7 +43,7 @@ def variant_blend(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     return v
 
 
-@wp.func
+@wp.func(inline=True)
 def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     """Value of controller curve ``c`` at ``phase``: the candidate's curve, or with variants their
     blend (variant_blend), in which, with the level rule on (back_comp >= 0), every set's last

@@ -37,7 +37,7 @@ from .walker import in_window, make_walker, model_mass, param, set_stance
 wp.set_module_options({"enable_backward": False})
 
 
-@wp.func
+@wp.func(inline=True)
 def eval_walk_controller(
     cid: int, model: ModelArrays, ctrl: ControllerArrays, cmd: CommandArrays, cs: ControllerStateArrays,
     cdata: ControllerDataArrays, state: StateArrays, data: DataArrays, metrics: MetricArrays, liquid: wp.vec4d,

@@ -16,7 +16,7 @@ from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from warpwalk.model import load_character
 from warpwalk.profile import PARTS, run_profile
-from warpwalk.provenance import cpu_vector_extensions, warp_version
+from warpwalk.provenance import cpu_name, cpu_vector_extensions, warp_version
 
 
 def test_bench_reports_every_scenario():
@@ -63,6 +63,15 @@ def test_profile_costs_every_part():
     assert p["sum_over_full"] == pytest.approx(p["sum_of_parts"]["cpu_us"] / p["full_step"]["cpu_us"], rel=1e-12)
     text = "\n".join(format_profile(p))
     assert all(name in text for name in PARTS) and "full step" in text
+
+
+def test_the_cpu_name_carries_the_x86_family_and_model(tmp_path):
+    info = tmp_path / "cpuinfo"
+    block = "processor\t: {}\nvendor_id\t: AuthenticAMD\ncpu family\t: 26\nmodel\t\t: 2\nmodel name\t: AMD EPYC\n\n"
+    info.write_text(block.format(0) + block.format(1).replace("26", "25"))
+    assert cpu_name(str(info)) == "AMD EPYC (family 26, model 2)"
+    info.write_text("processor\t: 0\nmodel name\t: Some ARM core\n\n")
+    assert cpu_name(str(info)) == "Some ARM core"
 
 
 def test_bench_names_the_cpu_vector_extensions():

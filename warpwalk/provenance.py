@@ -14,16 +14,24 @@ def warp_version() -> str:
     return metadata.version("warp-lang")
 
 
-def cpu_name() -> str:
-    """The CPU model (Linux /proc/cpuinfo, else what the platform module reports)."""
+def cpu_name(cpuinfo: str = "/proc/cpuinfo") -> str:
+    """The CPU model (Linux /proc/cpuinfo, else what the platform module reports), with the x86 family
+    and model numbers where /proc/cpuinfo has them ("AMD EPYC (family 26, model 2)": a virtual machine's
+    model name often omits the generation, which the family tells: AMD 23 Zen 1-2, 25 Zen 3-4, 26 Zen 5)."""
+    fields = {}
     try:
-        with open("/proc/cpuinfo") as f:
+        with open(cpuinfo) as f:
             for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
+                key, _, value = line.partition(":")
+                if not key.strip():
+                    break  # the first processor's block only
+                fields.setdefault(key.strip(), value.strip())
     except OSError:
         pass
-    return platform.processor() or platform.machine()
+    name = fields.get("model name") or platform.processor() or platform.machine()
+    if "cpu family" in fields and "model" in fields:
+        return f"{name} (family {fields['cpu family']}, model {fields['model']})"
+    return name
 
 
 VECTOR_FLAG_PREFIXES = ("sse", "ssse", "avx", "fma", "f16c", "amx", "asimd", "sve", "neon")  # SIMD families
