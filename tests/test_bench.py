@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from support.cli import run_cli, run_main
-from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, WATER, load_warning, run_bench
+from warpwalk.bench import MUJOCO_VARIANTS, SCENARIOS, WATER, best_times, load_warning, run_bench
 from warpwalk.commands.bench import format_profile, format_table
 from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
@@ -35,6 +35,15 @@ def test_bench_reports_every_scenario():
     assert 0 < mem["simulation"] < mem["walk"] < 100_000
     text = format_table(r)
     assert "ww_walk" in text and "mujoco_fluid_2t" in text and "ratio_liquid" in text
+
+
+def test_best_times_interleaves_the_measurements(monkeypatch):
+    """Each round times every measurement once, in order; each figure is its shortest round."""
+    calls, clock = [], iter(range(100))
+    monkeypatch.setattr("warpwalk.bench.time.perf_counter", lambda: next(clock) ** 2)  # rounds take longer and longer
+    best = best_times({"a": (calls.append, ("a",)), "b": (calls.append, ("b",))}, repeat=3)
+    assert calls == ["a", "b", "a", "b", "a", "b"]
+    assert best == {"a": 1, "b": 5}  # the first round's: 1 - 0 and 9 - 4
 
 
 def test_bench_cli_json_without_mujoco():

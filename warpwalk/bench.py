@@ -120,13 +120,21 @@ class _Mujoco:
                 done += k
 
 
-def _timed(fn, *args, repeat: int = 1) -> float:
-    """Shortest wall time [s] of ``repeat`` calls of fn(*args)."""
-    best = math.inf
+def _timed(fn, *args) -> float:
+    """Wall time [s] of one call of fn(*args)."""
+    t = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - t
+
+
+def best_times(measurements: dict, repeat: int) -> dict[str, float]:
+    """Shortest wall time [s] of each of ``measurements`` (name: (fn, args)) over ``repeat`` rounds that
+    call each once in turn: interleaved, so that a slow spell of a shared machine falls on warpwalk and
+    MuJoCo alike instead of on whichever was being repeated then, and the ratios stay side by side."""
+    best = dict.fromkeys(measurements, math.inf)
     for _ in range(repeat):
-        t = time.perf_counter()
-        fn(*args)
-        best = min(best, time.perf_counter() - t)
+        for name, (fn, args) in measurements.items():
+            best[name] = min(best[name], _timed(fn, *args))
     return best
 
 
@@ -169,7 +177,8 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
 
     ``duration``: simulated seconds per measurement [s], run longer where N * steps < ``min_work``
     candidate-steps; ``threads``: warpwalk launch threads (default: $WARPWALK_THREADS or the CPU count);
-    ``repeat``: each figure is the best of that many runs (on a machine shared with other jobs);
+    ``repeat``: each figure is the best of that many rounds, each round timing every scenario and MuJoCo
+    variant once in turn (best_times; on a machine shared with other jobs);
     ``drag_model``: the water's (liquid and walk scenarios), ``seed`` or ``reynolds``; ``profile``: that
     many candidates for the per-part profile (none without).
     """
@@ -204,13 +213,19 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
     for n in candidates:
         steps = max(1, round(duration / dt), math.ceil(min_work / n))
         row = {"candidates": n, "steps": steps}
+        measurements = {}
         for s in SCENARIOS:
-            setup = _timed(ww.run, s, n, 0, repeat=repeat)
-            row[f"warpwalk_{s}"] = n * steps / max(_timed(ww.run, s, n, steps, repeat=repeat) - setup, 1e-9)
-            row[f"setup_{s}_s"] = setup
+            measurements[f"setup_{s}_s"] = (ww.run, (s, n, 0))
+            measurements[f"warpwalk_{s}"] = (ww.run, (s, n, steps))
+        for fluid, nthread in MUJOCO_VARIANTS if mj is not None else ():
+            measurements[f"mujoco_{fluid}_{nthread}t"] = (mj.run, (fluid, nthread, n, steps))
+        best = best_times(measurements, repeat)
+        for s in SCENARIOS:
+            row[f"warpwalk_{s}"] = n * steps / max(best[f"warpwalk_{s}"] - best[f"setup_{s}_s"], 1e-9)
+            row[f"setup_{s}_s"] = best[f"setup_{s}_s"]
         if mj is not None:
             for fluid, nthread in MUJOCO_VARIANTS:
-                row[f"mujoco_{fluid}_{nthread}t"] = n * steps / _timed(mj.run, fluid, nthread, n, steps, repeat=repeat)
+                row[f"mujoco_{fluid}_{nthread}t"] = n * steps / best[f"mujoco_{fluid}_{nthread}t"]
             for s in SCENARIOS:
                 row[f"ratio_{s}"] = row[f"warpwalk_{s}"] / row[RATIO_BASE[s]]
         for s in SCENARIOS:

@@ -326,7 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated seconds per measurement (default: 0.1; small batches run longer)")  # fmt: skip
     b.add_argument("--threads", type=int, metavar="T", help="warpwalk launch threads (default: the CPU count)")
     b.add_argument("--repeat", type=int, default=1, metavar="K",
-                   help="report the best of K runs of every measurement (default: 1)")  # fmt: skip
+                   help="report the best of K rounds, each timing every measurement once in turn (default: 1)")  # fmt: skip
     b.add_argument("--drag-model", default="seed", metavar="seed|reynolds",
                    help="the water's drag model in the liquid and walk scenarios (default: seed)")  # fmt: skip
     b.add_argument("--profile", type=int, nargs="?", const=PROFILE_CANDIDATES, metavar="N",
