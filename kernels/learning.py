@@ -173,7 +173,7 @@ def advance_phase(
         cs.obs_sum[cid, CURVE_KNOTS + k] = ZERO
         cs.obs_count[cid, k] = ZERO
     new_swing = ctrl.role_body[ROLE_SWING_ANKLE, new_stance]
-    cs.swing_start[cid] = wp.quat_rotate_inv(w.char_rot, joint_anchor(cid, model, data, new_swing) - w.com)
+    cs.swing_start[cid] = wp.quat_rotate_inv(w.char_rot, joint_anchor(cid, data, new_swing) - w.com)
     return new_stance
 
 

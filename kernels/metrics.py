@@ -90,7 +90,7 @@ def accumulate_f_drag(cid: int, model: ModelArrays, cdata: ControllerDataArrays,
         p = model.body_parent[i]
         f = cdata.subtree_force[cid, i]
         cdata.subtree_force[cid, p] = cdata.subtree_force[cid, p] + f
-        a = joint_anchor(cid, model, data, i) - origin
+        a = joint_anchor(cid, data, i) - origin
         drag = drag + wp.length(wp.spatial_top(f) - wp.cross(a, wp.spatial_bottom(f)))
     metrics.drag[cid] = metrics.drag[cid] + drag * dt
 

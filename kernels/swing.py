@@ -129,7 +129,7 @@ def compute_swing_ik(
     foot = ctrl.role_body[ROLE_SWING_ANKLE, w.stance]
     stance_foot = ctrl.role_body[ROLE_STANCE_ANKLE, w.stance]
     pelvis_rot = data.body_rot[cid, 0]
-    hip = joint_anchor(cid, model, data, thigh)
+    hip = joint_anchor(cid, data, thigh)
     hip_vel = wp.spatial_bottom(data.body_twist[cid, 0]) + wp.cross(wp.spatial_top(data.body_twist[cid, 0]), hip - w.origin)
     foot_y = data.body_pos[cid, stance_foot][1]
     # knee axis in the character (heading) frame, turned about the vertical by the (mirrored)

@@ -98,7 +98,7 @@ def add_gravity_compensation(w: Walker, model: ModelArrays, ctrl: ControllerArra
     for i in range(1, nb):
         if i != stance_thigh and i != stance_shank and i != stance_foot and i != stance_toes:
             f = cdata.subtree_force[cid, i]
-            a = joint_anchor(cid, model, data, i) - w.origin
+            a = joint_anchor(cid, data, i) - w.origin
             cdata.joint_torque[cid, i] = cdata.joint_torque[cid, i] + wp.spatial_top(f) - wp.cross(a, wp.spatial_bottom(f))
 
 
@@ -130,10 +130,10 @@ def add_virtual_force(
     shank = ctrl.role_body[ROLE_STANCE_KNEE, w.stance]
     foot = ctrl.role_body[ROLE_STANCE_ANKLE, w.stance]
     p0 = data.body_pos[cid, torso]
-    p1 = joint_anchor(cid, model, data, torso)
-    p2 = joint_anchor(cid, model, data, thigh)
-    p3 = joint_anchor(cid, model, data, shank)
-    p4 = joint_anchor(cid, model, data, foot)
+    p1 = joint_anchor(cid, data, torso)
+    p2 = joint_anchor(cid, data, thigh)
+    p3 = joint_anchor(cid, data, shank)
+    p4 = joint_anchor(cid, data, foot)
     m1 = model.body_mass[torso]
     m2 = model.body_mass[0]
     m3 = model.body_mass[thigh]

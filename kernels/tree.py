@@ -47,9 +47,9 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
     """Forward kinematics and velocities of candidate ``cid`` from (q, qd).
 
     Writes data.body_rot (world orientation), body_pos (world CoM [m]),
-    body_twist (w [rad/s], v_o [m/s]), body_bias (velocity-product
-    acceleration c = sum_k V_frame(k) x S_k qd_k) and dof_motion (motion
-    subspace columns S).
+    body_anchor (world joint position [m]), body_twist (w [rad/s], v_o [m/s]),
+    body_bias (velocity-product acceleration c = sum_k V_frame(k) x S_k qd_k)
+    and dof_motion (motion subspace columns S).
     """
     nb = model.body_parent.shape[0]
     origin = vec3(q[cid, 0], q[cid, 1], q[cid, 2])
@@ -60,6 +60,7 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
         p = model.body_parent[i]
         rot = joint_rotation(cid, jt, q, qs, model.body_axis0[i], model.body_axis1[i])
         pos = origin
+        anchor = origin
         twist = spvec()
         bias = spvec()
         if jt == JOINT_FREE:
@@ -93,6 +94,7 @@ def eval_kinematics(cid: int, model: ModelArrays, q: wp.array2d(dtype=f64), qd: 
                 bias = bias + wp.spatial_cross(data.dof_motion[cid, ds] * qd[cid, ds], data.dof_motion[cid, ds + 1] * qd[cid, ds + 1])
         data.body_rot[cid, i] = rot
         data.body_pos[cid, i] = pos
+        data.body_anchor[cid, i] = anchor
         data.body_twist[cid, i] = twist
         data.body_bias[cid, i] = bias
 

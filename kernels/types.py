@@ -101,6 +101,7 @@ class DataArrays:
 
     body_rot: wp.array2d(dtype=quat)  # world orientation (N, nb)
     body_pos: wp.array2d(dtype=vec3)  # world CoM position [m] (N, nb)
+    body_anchor: wp.array2d(dtype=vec3)  # world position of the joint to the parent [m] (root: its origin) (N, nb)
     body_twist: wp.array2d(dtype=spvec)  # spatial velocity (w, v_o) (N, nb)
     body_bias: wp.array2d(dtype=spvec)  # velocity-product acceleration c (N, nb)
     dof_motion: wp.array2d(dtype=spvec)  # motion subspace columns S (N, nv)

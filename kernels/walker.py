@@ -74,10 +74,9 @@ def in_window(ctrl: ControllerArrays, t: f64, dt: f64) -> bool:
 
 
 @wp.func
-def joint_anchor(cid: int, model: ModelArrays, data: DataArrays, body: int) -> vec3:
-    """World position of the joint between ``body`` and its parent [m]."""
-    p = model.body_parent[body]
-    return data.body_pos[cid, p] + wp.quat_rotate(data.body_rot[cid, p], model.body_anchor_parent[body])
+def joint_anchor(cid: int, data: DataArrays, body: int) -> vec3:
+    """World position of the joint between ``body`` and its parent [m] (from eval_kinematics)."""
+    return data.body_anchor[cid, body]
 
 
 @wp.func

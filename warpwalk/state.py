@@ -82,6 +82,7 @@ def make_data(model: Model, n: int) -> DataArrays:
         DataArrays,
         body_rot=zeros((n, nb), wp.quatd),
         body_pos=zeros((n, nb), wp.vec3d),
+        body_anchor=zeros((n, nb), wp.vec3d),
         body_twist=zeros((n, nb), sv),
         body_bias=zeros((n, nb), sv),
         dof_motion=zeros((n, nv), sv),
