@@ -14,9 +14,10 @@ import threading
 import warp as wp
 
 DEVICE = "cpu"
-# first compile of one kernel module [s]: 4-9 s each from a cold cache on 2 cores of an AMD EPYC (Zen 3 class),
-# warp-lang 1.20.1; a walk compiles two modules, the whole test suite four
-COMPILE_SECONDS = (4, 10)
+# first compile of one kernel module [s] from a cold cache on 2 cores of an AMD EPYC (family 26, Zen 5),
+# warp-lang 1.20.1: the kinematics module 4 s, the walk module 16-17 s (10.5 s before its controller
+# functions were inlined); a walk compiles those two, the whole test suite four
+COMPILE_SECONDS = (4, 17)
 
 
 def _init_quietly() -> None:
