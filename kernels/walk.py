@@ -29,7 +29,7 @@ from .torques import (
     virtual_force,
 )
 from .trajectories import compute_targets
-from .spatial import ZERO, f64
+from .spatial import ZERO
 from .types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from .walk_types import P_STEP_TIME, CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
 from .walker import in_window, make_walker, model_mass, param, set_stance
