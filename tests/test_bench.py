@@ -41,9 +41,10 @@ def test_best_times_interleaves_the_measurements(monkeypatch):
     """Each round times every measurement once, in order; each figure is its shortest round."""
     calls, clock = [], iter(range(100))
     monkeypatch.setattr("warpwalk.bench.time.perf_counter", lambda: next(clock) ** 2)  # rounds take longer and longer
-    best = best_times({"a": (calls.append, ("a",)), "b": (calls.append, ("b",))}, repeat=3)
+    best, spread = best_times({"a": (calls.append, ("a",)), "b": (calls.append, ("b",))}, repeat=3)
     assert calls == ["a", "b", "a", "b", "a", "b"]
     assert best == {"a": 1, "b": 5}  # the first round's: 1 - 0 and 9 - 4
+    assert spread == {"a": 17 / 1 - 1, "b": 21 / 5 - 1}  # the last round's: 81 - 64 and 121 - 100
 
 
 def test_bench_cli_json_without_mujoco():
@@ -54,6 +55,16 @@ def test_bench_cli_json_without_mujoco():
     assert out["threads"] == 1 and out["repeat"] == 2 and out["mujoco_version"] is None
     row = out["rows"][0]
     assert row["candidates"] == 2 and not any(k.startswith(("mujoco_", "ratio_")) for k in row)
+    assert 0 <= row["round_spread"] < math.inf
+
+
+@pytest.mark.parametrize("spread, noisy", [(0.05, False), (0.4, True)])
+def test_bench_text_reports_the_round_spread(spread, noisy):
+    r = run_bench(candidates=(2,), duration=0.002, mujoco=False, threads=1, repeat=2, min_work=0)
+    r["rows"][0]["round_spread"] = spread
+    text = format_table(r)
+    assert f"round spread (slowest of the 2 rounds over the best, largest per row): N 2 {spread:.0%}" in text
+    assert ("the machine moved while measuring" in text) == noisy
 
 
 @pytest.mark.parametrize("kwargs", [{"candidates": (0,)}, {"duration": 0.0}, {"threads": 0}, {"repeat": 0}])

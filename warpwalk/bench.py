@@ -22,7 +22,10 @@ same call with 0 steps) are timed apart and not included.
 ``profile`` adds the per-part cost of a walk step (warpwalk/profile.py) in the same water. Every
 result names the CPU and its vector extensions, and carries ``load_warning`` (else null) when the
 1-minute load average before the run exceeds the cores the bench leaves idle (CPUs - threads) by
-more than LOAD_MARGIN: another job shares the cores, and the figures are low and noisy.
+more than LOAD_MARGIN: another job shares the cores, and the figures are low and noisy. With
+``repeat`` rounds, each row's ``round_spread`` is the largest over its measurements of the slowest
+round's time over the best, minus 1: how much the machine itself moved while the row was measured
+(a virtual machine's neighbours do not show in its load average).
 """
 
 from __future__ import annotations
@@ -127,15 +130,16 @@ def _timed(fn, *args) -> float:
     return time.perf_counter() - t
 
 
-def best_times(measurements: dict, repeat: int) -> dict[str, float]:
+def best_times(measurements: dict, repeat: int) -> tuple[dict[str, float], dict[str, float]]:
     """Shortest wall time [s] of each of ``measurements`` (name: (fn, args)) over ``repeat`` rounds that
     call each once in turn: interleaved, so that a slow spell of a shared machine falls on warpwalk and
-    MuJoCo alike instead of on whichever was being repeated then, and the ratios stay side by side."""
-    best = dict.fromkeys(measurements, math.inf)
+    MuJoCo alike instead of on whichever was being repeated then, and the ratios stay side by side.
+    Also each one's spread: its slowest round's time over its best, minus 1 (0 for one round)."""
+    times = {name: [] for name in measurements}
     for _ in range(repeat):
         for name, (fn, args) in measurements.items():
-            best[name] = min(best[name], _timed(fn, *args))
-    return best
+            times[name].append(_timed(fn, *args))
+    return {k: min(t) for k, t in times.items()}, {k: max(t) / max(min(t), 1e-12) - 1.0 for k, t in times.items()}
 
 
 def _bytes_per_candidate(struct, n: int) -> int:
@@ -219,7 +223,7 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
             measurements[f"warpwalk_{s}"] = (ww.run, (s, n, steps))
         for fluid, nthread in MUJOCO_VARIANTS if mj is not None else ():
             measurements[f"mujoco_{fluid}_{nthread}t"] = (mj.run, (fluid, nthread, n, steps))
-        best = best_times(measurements, repeat)
+        best, spread = best_times(measurements, repeat)
         for s in SCENARIOS:
             row[f"warpwalk_{s}"] = n * steps / max(best[f"warpwalk_{s}"] - best[f"setup_{s}_s"], 1e-9)
             row[f"setup_{s}_s"] = best[f"setup_{s}_s"]
@@ -230,6 +234,7 @@ def run_bench(candidates=DEFAULT_CANDIDATES, duration: float = 0.1, mujoco: bool
                 row[f"ratio_{s}"] = row[f"warpwalk_{s}"] / row[RATIO_BASE[s]]
         for s in SCENARIOS:
             row[f"realtime_{s}"] = row[f"warpwalk_{s}"] / n * dt
+        row["round_spread"] = max(v for k, v in spread.items() if not k.startswith("setup_"))
         rows.append(row)
     prof = None if profile is None else run_profile(model, ww.controller, ww.water, profile, threads=threads, repeat=repeat)
     return {

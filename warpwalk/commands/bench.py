@@ -1,6 +1,7 @@
 """``warpwalk bench``: the tables of a throughput measurement (``warpwalk.bench.run_bench``)."""
 
 PROFILE_CANDIDATES = 256  # walks of ``--profile`` without N
+NOISY_SPREAD = 0.15  # round spread above which the text says the machine moved while measuring
 
 
 def format_table(result: dict) -> str:
@@ -28,6 +29,11 @@ def format_table(result: dict) -> str:
     lines.append(f"{'N':>6} " + " ".join(f"{c:>16}" for c in derived))
     for r in rows:
         lines.append(f"{r['candidates']:>6} " + " ".join(f"{r[c]:>16.2f}" for c in derived))
+    if result["repeat"] > 1:
+        spread = ", ".join(f"N {r['candidates']} {r['round_spread']:.0%}" for r in rows)
+        lines += ["", f"round spread (slowest of the {result['repeat']} rounds over the best, largest per row): {spread}"]
+        if max(r["round_spread"] for r in rows) > NOISY_SPREAD:
+            lines.append("the machine moved while measuring: compare ratios within one run only")
     if result["profile"] is not None:
         lines += ["", *format_profile(result["profile"])]
     return "\n".join(lines)
