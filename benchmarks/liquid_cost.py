@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import time
 
 import numpy as np
+from step_cost import best_cpu_us
 
 from warpwalk.character import load_character_config
 from warpwalk.liquid import LiquidSchedule
@@ -30,13 +30,7 @@ def step_cost_us(model, level: float, steps: int, repeats: int = 3) -> float:
     """Best-of-``repeats`` CPU time per candidate-step [us] of the passive Bip at ``level`` [m]."""
     q0 = np.tile(standing_pose(model), (N, 1))
     liquid = LiquidSchedule.make(level=level)
-    simulate(model, q0[:1], steps=1, liquid=liquid, threads=1)
-    best = np.inf
-    for _ in range(repeats):
-        t = time.thread_time()
-        simulate(model, q0, steps=steps, liquid=liquid, threads=1)
-        best = min(best, time.thread_time() - t)
-    return best / (N * steps) * 1e6
+    return best_cpu_us(lambda n: simulate(model, q0, steps=n, liquid=liquid, threads=1), N, steps, repeats, warmup=1)
 
 
 def main() -> None:

@@ -24,27 +24,33 @@ from warpwalk.walk import CommandSchedule, run_walks
 SCENARIOS = ("walk", "liquid", "passive")
 
 
-def step_cost_us(scenario: str, candidates: int = 128, steps: int = 2000, repeat: int = 4) -> float:
-    """Best-of-``repeat`` CPU time [us] per candidate-step of ``scenario`` (one of SCENARIOS), one thread."""
-    model = ww.load_character()
-    ctrl = ww.load_controller(model)
-    level = 0.0 if scenario == "passive" else 0.5
-
-    def run(n: int) -> None:
-        if scenario == "walk":
-            run_walks(model, ctrl, duration=n * model.config.timestep, commands=[CommandSchedule.make(speed=0.7)] * candidates,
-                      liquid=LiquidSchedule.make(level=level), threads=1)  # fmt: skip
-        else:
-            q0 = np.tile(standing_pose(model), (candidates, 1))
-            ww.simulate(model, q0, steps=n, liquid=LiquidSchedule.make(level=level), threads=1)
-
-    run(100)  # compile or load the kernels
+def best_cpu_us(run, candidates: int, steps: int, repeat: int, warmup: int = 100) -> float:
+    """Best-of-``repeat`` CPU time of this thread [us] per candidate-step of ``run(steps)``, which advances
+    ``candidates`` candidates; ``run(warmup)`` first, to compile or load the kernels."""
+    run(warmup)
     best = np.inf
     for _ in range(repeat):
         t = time.thread_time()
         run(steps)
         best = min(best, time.thread_time() - t)
     return best / (candidates * steps) * 1e6
+
+
+def step_cost_us(scenario: str, candidates: int = 128, steps: int = 2000, repeat: int = 4) -> float:
+    """Best-of-``repeat`` CPU time [us] per candidate-step of ``scenario`` (one of SCENARIOS), one thread."""
+    model = ww.load_character()
+    ctrl = ww.load_controller(model)
+    liquid = LiquidSchedule.make(level=0.0 if scenario == "passive" else 0.5)
+    q0 = np.tile(standing_pose(model), (candidates, 1))
+
+    def run(n: int) -> None:
+        if scenario == "walk":
+            run_walks(model, ctrl, duration=n * model.config.timestep, commands=[CommandSchedule.make(speed=0.7)] * candidates,
+                      liquid=liquid, threads=1)  # fmt: skip
+        else:
+            ww.simulate(model, q0, steps=n, liquid=liquid, threads=1)
+
+    return best_cpu_us(run, candidates, steps, repeat)
 
 
 def main() -> None:

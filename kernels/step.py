@@ -22,19 +22,11 @@ from .contact import eval_ground_contacts
 from .joints import joint_integrate, joint_limit_forces, joint_pd_forces
 from .liquid import eval_liquid_forces
 from .schedule import schedule_at
-from .spatial import f64, spvec
+from .spatial import spvec
 from .tree import eval_aba, eval_kinematics
 from .types import BallArrays, DataArrays, JointControlArrays, LiquidArrays, ModelArrays, StateArrays
 
 wp.set_module_options({"enable_backward": False})
-
-F64_MAX = wp.constant(f64(1.7976931348623157e308))  # the largest finite float64
-
-
-@wp.func
-def is_finite(x: f64) -> bool:
-    """Whether x is finite (not inf, not NaN): inline, where wp.isfinite calls into Warp's runtime."""
-    return wp.abs(x) <= F64_MAX
 
 
 @wp.func
@@ -68,7 +60,7 @@ def eval_joint_dynamics(cid: int, model: ModelArrays, state: StateArrays, data: 
     for k in range(nv):
         m = model.dof_tau_max[k]
         t = data.tau[cid, k]
-        if not is_finite(t):
+        if not wp.isfinite(t):
             finite = False
         data.tau[cid, k] = wp.clamp(t, -m, m)
     for i in range(model.body_parent.shape[0]):
@@ -79,7 +71,7 @@ def eval_joint_dynamics(cid: int, model: ModelArrays, state: StateArrays, data: 
         )  # fmt: skip
     eval_aba(cid, model, data.tau, data, data.qdd)
     for k in range(nv):
-        if not is_finite(data.qdd[cid, k]):
+        if not wp.isfinite(data.qdd[cid, k]):
             finite = False
     return finite
 

@@ -3,43 +3,22 @@ works from the distinct values of its per-candidate lists."""
 
 import numpy as np
 import pytest
-import warp as wp
 
 import warpwalk as ww
 from support.bodies import hold_gains
 from support.cli import no_simulation
 from warpwalk import poses
-from warpwalk.kernels.step import is_finite
 from warpwalk.balls import BallThrows
 from warpwalk.liquid import NO_LIQUID
 from warpwalk.poses import standing_pose
 from warpwalk.schedule import distinct, values_at
-from warpwalk.runtime import DEVICE
 from warpwalk.walk import CommandSchedule, start_walks
-
-wp.set_module_options({"enable_backward": False})
-
-
-@wp.kernel
-def finite_flags(x: wp.array(dtype=wp.float64), out: wp.array(dtype=int)):
-    i = wp.tid()
-    if is_finite(x[i]):
-        out[i] = 1
 
 
 def _batch(model, n, rng):
     q = np.tile(standing_pose(model, clearance=0.02), (n, 1))
     tau = rng.normal(size=(n, model.nv)) * 5.0
     return q, tau
-
-
-def test_the_step_finite_check_agrees_with_numpy():
-    """kernels/step.is_finite, the check that flags a candidate failed, against np.isfinite."""
-    big = np.finfo(np.float64)
-    x = np.array([0.0, -0.0, 1.0, -2.5, big.max, -big.max, big.tiny, 5e-324, np.inf, -np.inf, np.nan, -np.nan])
-    out = wp.zeros(x.size, dtype=int, device=DEVICE)
-    wp.launch(finite_flags, dim=x.size, inputs=[wp.array(x, dtype=wp.float64, device=DEVICE), out], device=DEVICE)
-    assert out.numpy().tolist() == np.isfinite(x).astype(int).tolist()
 
 
 def test_nan_candidate_is_frozen_and_others_unaffected(model):
