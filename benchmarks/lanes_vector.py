@@ -7,7 +7,7 @@ process CPU time per candidate (best of 3):
   (the shape of ../shared/probes/lanes_probe.py, whose interleaved form gave 2.25x);
 - hinge: the ABA reverse step of a hinge (u = I^A S, D = S^T u, W = u / D, I^A - W u^T, p^A + W g
   + I^a c) for 15 bodies, the articulated inertias read from and written to arrays as in eval_aba;
-- drag: body_drag_sum's element loop (kernels/drag.py, the seed's model) for the Bip's bodies in
+- drag: body_drag_sum's element sums (kernels/liquid.py, the seed's model; the capsules' rings left out) for the Bip's bodies in
   a standing pose with random velocities, the lanes' sums in one clang vector-extension loop per
   element group wholly below the level (kernels' func_native), other groups per lane.
 
@@ -29,7 +29,8 @@ from lanes_aba import lanes_module
 
 SOURCE = '''
 import warp as wp
-from warpwalk.kernels.drag import body_drag_sum, element_immersion
+from warpwalk.kernels.drag import element_immersion
+from warpwalk.kernels.liquid import body_drag_sum
 from warpwalk.kernels.spatial import ONE, ZERO, f64, point_velocity, spatial_vector, spmat, spvec, sub_outer6, vec3
 from warpwalk.kernels.types import DataArrays, ModelArrays
 
@@ -333,6 +334,7 @@ def main() -> None:
         rows.append(("ABA hinge step (15 bodies x 50)", t1 / n * 1e6, t2 / n * 1e6, same))
         # drag
         model = ww.load_character()
+        model.arrays.body_shape_count = wp.zeros_like(model.arrays.body_shape_count)  # the element sums only
         q0 = np.tile(standing_pose(model), (n, 1))
         q0[:, 1] += rng.uniform(-0.2, 0.2, n)
         state = State(model, q0, rng.standard_normal((n, model.nv)) * 0.7)

@@ -1,11 +1,13 @@
-"""Liquid drag per surface element (SPEC 5, 5b) and the C_d(Re) correlations.
+"""Liquid drag per surface element (SPEC 5, 5b), the C_d(Re) correlations, and the drag sums.
 
 Per surface element below the level: v = v_o + omega x r at the element centroid,
 A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v| = -1/2 rho C_d mu A max(0, n . v) v,
 applied at the centroid. An element that the surface crosses contributes the immersed
 fraction of its vertical extent (linear in the level), so the force changes continuously
 with the level. Each body sums its elements in its own frame, where they are constants
-(body_drag_sum), skipping element groups above the level.
+(element_drag_sums), skipping element groups above the level; a capsule's cylinder is
+integrated ring by ring instead (cylinder_drag.py) into the same sums (dragsums), which
+drag_sums_wrench turns into the force and its moment.
 
 Reynolds-number drag (DRAG_REYNOLDS): C_d(Re) of the shape's correlation (F. M. White, Viscous
 Fluid Flow: sphere_drag_coefficient, cylinder_drag_coefficient; 0 < Re <= 2e5) with
@@ -98,29 +100,23 @@ def element_immersion(height: f64, half_size: f64, normal_y: f64, level: f64) ->
     return immersed_fraction(height, half_size * wp.sqrt(wp.max(ZERO, ONE - normal_y * normal_y)), level)
 
 
-@wp.func
-def body_drag_sum(
-    cid: int, model: ModelArrays, data: DataArrays, i: int, origin: vec3, level: f64, drag_model: int, re_scale: f64
-) -> spvec:
-    """Sum over body ``i``'s immersed elements of A frac max(0, n.v) v applied at each element, as a
-    spatial force about o [m^5/s^2, m^4/s^2]; times -1/2 rho C_d mu it is the body's drag [N m, N].
-    With DRAG_REYNOLDS each element's term also carries C_d(Re), Re = re_scale |v| D (see
-    reynolds_scale) with the speed |v| of its group's centre (the groups: at most 8 neighbouring
-    elements of one shape, a few cm across; one C_d per group instead of per element costs
-    8x fewer square and cube roots): times -1/2 rho C_d it is the drag.
+dragsums = wp.types.vector(length=10, dtype=wp.float64)  # sum a, sum a r (xyz), sum a r r^T (xx yy zz xy xz yz)
 
-    In the body frame, with v = v_c + omega x r and a = A frac max(0, n.v) per element (n.v = n.v_c + omega.(r x n)),
-    the sums are F = S0 v_c + omega x S1 and T = S1 x v_c + (tr(S2) 1 - S2) omega with S0 = sum a, S1 = sum a r,
-    S2 = sum a r r^T: per element only a few multiply-adds. Element groups wholly above the level are
-    skipped, wholly below it need no immersed fraction.
+
+@wp.func
+def element_drag_sums(
+    model: ModelArrays, i: int, vc: vec3, omega: vec3, up: vec3, depth: f64, drag_model: int, re_scale: f64
+) -> dragsums:
+    """Sums over body ``i``'s immersed surface elements of a = A frac max(0, n.v), a r and a r r^T (body frame,
+    r about the body origin; v = vc + omega x r, ``up`` the world's up in the body frame, ``depth`` the level
+    above the body origin [m]) [m^3/s, m^4/s, m^5/s]. With DRAG_REYNOLDS each element's a also carries
+    C_d(Re), Re = re_scale |v| D (see reynolds_scale) with the speed |v| of its group's centre (the groups:
+    at most 8 neighbouring elements of one shape, a few cm across; one C_d per group instead of per element
+    costs 8x fewer square and cube roots).
+
+    With n.v = n.v_c + omega.(r x n) per element only a few multiply-adds. Element groups wholly above the
+    level are skipped, wholly below it need no immersed fraction.
     """
-    pos = data.body_pos[cid, i]
-    rot = data.body_rot[cid, i]
-    twist = data.body_twist[cid, i]
-    omega = wp.quat_rotate_inv(rot, wp.spatial_top(twist))
-    vc = wp.quat_rotate_inv(rot, point_velocity(twist, pos - origin))
-    up = wp.quat_rotate_inv(rot, vec3(ZERO, ONE, ZERO))
-    depth = level - pos[1]  # of the surface above the CoM
     vw = spatial_vector(vc, omega)  # n.v = (n, r x n) . (v_c, omega)
     s0 = ZERO
     s1x = ZERO
@@ -170,13 +166,19 @@ def body_drag_sum(
                     syz = syz + ty * r[2]
                 e += 1
         g += 1
-    s1 = vec3(s1x, s1y, s1z)
-    force = s0 * vc + wp.cross(omega, s1)
+    return dragsums(s0, s1x, s1y, s1z, sxx, syy, szz, sxy, sxz, syz)
+
+
+@wp.func
+def drag_sums_wrench(sums: dragsums, vc: vec3, omega: vec3) -> spvec:
+    """(T, F) = (S1 x v_c + (tr(S2) 1 - S2) omega, S0 v_c + omega x S1) of the sums (S0, S1, S2) of a, a r,
+    a r r^T (see element_drag_sums): the integral of a v and its moment about the body origin, body frame."""
+    s1 = vec3(sums[1], sums[2], sums[3])
+    force = sums[0] * vc + wp.cross(omega, s1)
     s2w = vec3(
-        sxx * omega[0] + sxy * omega[1] + sxz * omega[2],
-        sxy * omega[0] + syy * omega[1] + syz * omega[2],
-        sxz * omega[0] + syz * omega[1] + szz * omega[2],
+        sums[4] * omega[0] + sums[7] * omega[1] + sums[8] * omega[2],
+        sums[7] * omega[0] + sums[5] * omega[1] + sums[9] * omega[2],
+        sums[8] * omega[0] + sums[9] * omega[1] + sums[6] * omega[2],
     )
-    torque = wp.cross(s1, vc) + (sxx + syy + szz) * omega - s2w
-    f_world = wp.quat_rotate(rot, force)
-    return spatial_vector(wp.quat_rotate(rot, torque) + wp.cross(pos - origin, f_world), f_world)
+    torque = wp.cross(s1, vc) + (sums[4] + sums[5] + sums[6]) * omega - s2w
+    return spatial_vector(torque, force)

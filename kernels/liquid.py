@@ -1,4 +1,5 @@
-"""Liquid forces (SPEC sections 5 and 5b): per-element drag (drag.py), buoyancy and added mass
+"""Liquid forces (SPEC sections 5 and 5b): drag (drag.py: surface elements; cylinder_drag.py: a
+capsule's cylinder by exact ring integrals along a Gauss-Legendre rule), buoyancy and added mass
 (buoyancy.py) of every shape, summed per body.
 
 The liquid fills y < level with density rho [kg/m^3], a viscosity and a drag
@@ -10,7 +11,7 @@ cid % rows), and each row names its drag model:
 - Reynolds-number drag (DRAG_REYNOLDS): viscosity = dynamic viscosity eta [Pa s],
   drag coefficient C_d(Re) of the shape's correlation times the row's C_d entry
   (1: the published correlation), with Re = rho |v| D / eta from the local speed |v|
-  (of the element group's centre, see body_drag_sum) and the shape's characteristic
+  (of the element group's centre or the cylinder ring's, see body_drag_sum) and the shape's characteristic
   length D (sphere or capsule diameter, a box's smallest edge: group_length).
 
 With no liquid (level <= 0) nothing is computed.
@@ -19,12 +20,43 @@ With no liquid (level <= 0) nothing is computed.
 import warp as wp
 
 from .buoyancy import shape_added_inertia, shape_buoyancy_moments
-from .codes import DRAG_REYNOLDS
-from .drag import body_drag_sum, reynolds_scale
-from .spatial import HALF, ZERO, force_at_point, spmat, spvec, vec3
+from .codes import DRAG_REYNOLDS, SHAPE_CAPSULE
+from .cylinder_drag import cylinder_drag_sums
+from .drag import drag_sums_wrench, element_drag_sums, reynolds_scale
+from .spatial import HALF, ONE, ZERO, f64, force_at_point, point_velocity, spatial_vector, spmat, spvec, vec3
 from .types import DataArrays, ModelArrays
 
 wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def body_drag_sum(
+    cid: int, model: ModelArrays, data: DataArrays, i: int, origin: vec3, level: f64, drag_model: int, re_scale: f64
+) -> spvec:
+    """Integral over body ``i``'s wet surface of max(0, n.v) v dA, as a spatial force about o [m^5/s^2,
+    m^4/s^2]; times -1/2 rho C_d mu it is the body's drag (with DRAG_REYNOLDS the integrand carries C_d(Re):
+    times -1/2 rho C_d). Its surface elements and its capsules' cylinders give the sums S0, S1, S2 of
+    a, a r, a r r^T (a = max(0, n.v) dA, body frame), and with v = v_c + omega x r:
+    F = S0 v_c + omega x S1, T = S1 x v_c + (tr(S2) 1 - S2) omega."""
+    pos = data.body_pos[cid, i]
+    rot = data.body_rot[cid, i]
+    twist = data.body_twist[cid, i]
+    omega = wp.quat_rotate_inv(rot, wp.spatial_top(twist))
+    vc = wp.quat_rotate_inv(rot, point_velocity(twist, pos - origin))
+    up = wp.quat_rotate_inv(rot, vec3(ZERO, ONE, ZERO))
+    depth = level - pos[1]  # of the surface above the CoM
+    sums = element_drag_sums(model, i, vc, omega, up, depth, drag_model, re_scale)
+    s = model.body_shape_start[i]
+    s_end = s + model.body_shape_count[i]
+    while s < s_end:
+        if model.shape_type[s] == SHAPE_CAPSULE:
+            sums = sums + cylinder_drag_sums(
+                model.shape_a[s], model.shape_b[s], model.shape_radius[s], vc, omega, up, depth, drag_model, re_scale
+            )
+        s += 1
+    w = drag_sums_wrench(sums, vc, omega)
+    f_world = wp.quat_rotate(rot, wp.spatial_bottom(w))
+    return spatial_vector(wp.quat_rotate(rot, wp.spatial_top(w)) + wp.cross(pos - origin, f_world), f_world)
 
 
 @wp.func

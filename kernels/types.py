@@ -58,7 +58,7 @@ class ModelArrays:
     gravity: vec3  # [m/s^2]
     timestep: f64  # [s]
     # liquid model (kernels/liquid.py): surface elements sorted by body, shapes, box voxels
-    elements: wp.array(dtype=SurfaceElement)  # surface elements, sorted by body (ne,)
+    elements: wp.array(dtype=SurfaceElement)  # surface elements but a capsule's cylinder, sorted by body (ne,)
     body_group_start: wp.array(dtype=int)  # first element group of each body (nb,)
     body_group_count: wp.array(dtype=int)  # element groups of each body (nb,)
     group_elem_start: wp.array(dtype=int)  # first element of each group (ng,)
@@ -68,7 +68,9 @@ class ModelArrays:
     group_length: wp.array(dtype=f64)  # characteristic length of the group's shape for Re [m] (ng,)
     group_correlation: wp.array(dtype=int)  # C_d(Re) correlation of that shape: 0 sphere, 1 cylinder (ng,)
     body_bound_radius: wp.array(dtype=f64)  # radius about the CoM enclosing the body's shapes [m] (nb,)
-    shape_body: wp.array(dtype=int)  # (ns,)
+    shape_body: wp.array(dtype=int)  # (ns,), sorted by body
+    body_shape_start: wp.array(dtype=int)  # first shape of each body (nb,)
+    body_shape_count: wp.array(dtype=int)  # shapes of each body (nb,)
     shape_type: wp.array(dtype=int)  # 0 sphere, 1 capsule, 2 box (ns,)
     shape_a: wp.array(dtype=vec3)  # sphere centre / capsule p1 / box corner_min, body frame [m] (ns,)
     shape_b: wp.array(dtype=vec3)  # capsule p2 / box corner_max, body frame [m] (ns,)

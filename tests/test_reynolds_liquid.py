@@ -1,5 +1,7 @@
 """Reynolds-number drag, added mass and balls in the liquid (SPEC 5b) against closed forms; the seed's
-liquid model unchanged bit for bit against values recorded from the code before the Reynolds model."""
+liquid model unchanged bit for bit against recorded values (tests/data/seed_liquid_main.npz: recorded
+before the Reynolds model landed, re-recorded when the capsules' cylinders went from surface elements
+to rings, 2026-12-25; record: ``python tests/test_reynolds_liquid.py``)."""
 
 import dataclasses
 import json
@@ -49,19 +51,23 @@ def _capsule(radius, length, density, position=(0.0, 5.0, 0.0)):
     return single_body(shape, mass, [0.1, 0.1, 0.1], position=position), mass, vol
 
 
-def test_seed_model_unchanged_bit_for_bit():
-    # values recorded before the Reynolds model landed: random states of the Bip in six seed liquids and
-    # 400 steps of a PD-held character in two liquids (one a level ramp): liquid, contacts, ABA, integration
-    model = ww.load_character()
-    ref = np.load(DATA / "seed_liquid_main.npz")
+def seed_liquid_outputs(model, ref) -> dict[str, np.ndarray]:
+    """Liquid forces of ``ref``'s random states of the Bip in six seed liquids, and 400 steps of a PD-held
+    character in two liquids (one a level ramp): liquid, contacts, ABA, integration."""
     out = ww.liquid_wrench(model, ref["q"], ref["qd"], ref["level"], ref["density"], ref["viscosity"])
-    for name, x in zip(("drag_force", "drag_torque", "buoyancy_force", "buoyancy_torque"), out):
-        assert np.array_equal(x, ref[name]), name
-    assert np.abs(ref["drag_force"]).max() > 100.0  # the states really are in the liquid
     q0 = standing_pose(model)
     liquids = [LiquidSchedule.make(level=0.5), LiquidSchedule.make(level=((0.0, 0.3), (0.1, 0.9)), density=1200.0, viscosity=2.0)]
     res = ww.simulate(model, np.tile(q0, (2, 1)), steps=400, kp=200.0, kd=20.0, q_target=q0, liquid=liquids)
-    assert np.array_equal(res.q, ref["sim_q"]) and np.array_equal(res.qd, ref["sim_qd"])
+    names = ("drag_force", "drag_torque", "buoyancy_force", "buoyancy_torque")
+    return {**dict(zip(names, out)), "sim_q": res.q, "sim_qd": res.qd}
+
+
+def test_seed_model_unchanged_bit_for_bit():
+    model = ww.load_character()
+    ref = np.load(DATA / "seed_liquid_main.npz")
+    for name, x in seed_liquid_outputs(model, ref).items():
+        assert np.array_equal(x, ref[name]), name
+    assert np.abs(ref["drag_force"]).max() > 100.0  # the states really are in the liquid
 
 
 @pytest.mark.parametrize("re", [1e-3, 0.05, 0.5, 1.0, 3.0, 10.0, 100.0, 1e3, 1e4, 1e5, 2e5])
@@ -306,3 +312,10 @@ def test_element_groups_stay_on_one_shape():
         seen.add(k)
         assert (length[g], corr[g]) == pytest.approx(expected[k])
     assert seen == {0, 1, 2} and count.sum() == len(pos) and (count <= 8).all()
+
+
+if __name__ == "__main__":  # re-record the seed liquid's outputs for the same states
+    ref = dict(np.load(DATA / "seed_liquid_main.npz"))
+    ref.update(seed_liquid_outputs(ww.load_character(), ref))
+    np.savez_compressed(DATA / "seed_liquid_main.npz", **ref)
+    print("wrote", DATA / "seed_liquid_main.npz")

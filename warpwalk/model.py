@@ -20,7 +20,7 @@ from .kernels import codes
 from .kernels.codes import Correlation, JointType, ShapeType, by_name
 from .kernels.types import ModelArrays, SurfaceElement
 from .runtime import DEVICE, make_struct
-from .surface import box_voxel_grid, shape_elements, shape_volume
+from .surface import box_voxel_grid, drag_elements, shape_volume
 
 JOINT_TYPES = by_name(JointType)
 JOINT_NQ = {t.name.lower(): n for t, n in codes.JOINT_NQ.items()}  # qpos coordinates per joint type name
@@ -288,7 +288,7 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
     bound = np.zeros(nb)
     zero = (0.0, 0.0, 0.0)
     for k, (i, s) in enumerate(shapes):
-        el = shape_elements(s, lq.element_size)
+        el = drag_elements(s, lq.element_size)
         eb += [i] * len(el.area)
         es += [k] * len(el.area)
         ep.append(el.pos), en.append(el.normal), ea.append(el.area), eh.append(el.half_size)
@@ -314,6 +314,8 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
         "group_correlation": ([reynolds[k][1] for k in g_shape], int),
         "body_bound_radius": (bound, wp.float64),
         "shape_body": ([i for i, _ in shapes], int),
+        "body_shape_start": (np.searchsorted([i for i, _ in shapes], np.arange(nb)), int),
+        "body_shape_count": (np.bincount([i for i, _ in shapes], minlength=nb), int),
         "shape_type": (st, int),
         "shape_a": (sa, wp.vec3d),
         "shape_b": (sb, wp.vec3d),

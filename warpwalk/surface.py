@@ -7,7 +7,8 @@ crosses. Patches follow the shape exactly, so their areas sum to the shape's
 exact surface area at any resolution:
 
 - sphere: latitude-longitude patches (areas r^2 dphi (cos t0 - cos t1));
-- capsule: cylinder rings x sectors, plus latitude-longitude hemispheres;
+- capsule: cylinder rings x sectors, plus latitude-longitude hemispheres (the drag sums the
+  hemispheres' patches, drag_elements, and integrates the cylinder ring by ring);
 - box: each face split into a grid.
 
 Boxes also get voxel centres (buoyancy of boxes counts the voxels whose
@@ -64,50 +65,68 @@ def _cap_patches(center, axis, r, theta0, theta1, size):
     return pos, nrm, area, half
 
 
-def shape_elements(shape: ShapeConfig, size: float) -> Elements:
-    """Surface patches of one shape with edges of about ``size`` [m] or less."""
+def _capsule_parts(shape: ShapeConfig, size: float) -> list:
+    """A capsule's patches: its cylinder (rings x sectors), then the hemispheres at p2 and p1."""
+    p1, p2, r = np.asarray(shape.p1), np.asarray(shape.p2), shape.radius
+    length = float(np.linalg.norm(p2 - p1))
+    axis = (p2 - p1) / length
+    u, w = _frame(axis)
+    n_len = max(1, math.ceil(length / size))
+    n_around = max(3, math.ceil(2 * math.pi * r / size))
+    dphi = 2 * math.pi / n_around
+    pos, nrm, area, half = [], [], [], []
+    for i in range(n_len):
+        c = p1 + (i + 0.5) / n_len * (p2 - p1)
+        for k in range(n_around):
+            phi = (k + 0.5) * dphi
+            d = math.cos(phi) * u + math.sin(phi) * w
+            pos.append(c + r * d), nrm.append(d), area.append(r * dphi * length / n_len)
+            half.append(0.5 * max(length / n_len, r * dphi))
+    return [
+        (pos, nrm, area, half),
+        _cap_patches(p2, axis, r, 0.0, 0.5 * math.pi, size),
+        _cap_patches(p1, -axis, r, 0.0, 0.5 * math.pi, size),
+    ]
+
+
+def _shape_parts(shape: ShapeConfig, size: float) -> list:
     if shape.type == "sphere":
-        parts = [_cap_patches(np.asarray(shape.center), np.array([0.0, 1.0, 0.0]), shape.radius, 0.0, math.pi, size)]
-    elif shape.type == "capsule":
-        p1, p2, r = np.asarray(shape.p1), np.asarray(shape.p2), shape.radius
-        length = float(np.linalg.norm(p2 - p1))
-        axis = (p2 - p1) / length
-        u, w = _frame(axis)
-        n_len = max(1, math.ceil(length / size))
-        n_around = max(3, math.ceil(2 * math.pi * r / size))
-        dphi = 2 * math.pi / n_around
-        pos, nrm, area, half = [], [], [], []
-        for i in range(n_len):
-            c = p1 + (i + 0.5) / n_len * (p2 - p1)
-            for k in range(n_around):
-                phi = (k + 0.5) * dphi
-                d = math.cos(phi) * u + math.sin(phi) * w
-                pos.append(c + r * d), nrm.append(d), area.append(r * dphi * length / n_len)
-                half.append(0.5 * max(length / n_len, r * dphi))
-        parts = [
-            (pos, nrm, area, half),
-            _cap_patches(p2, axis, r, 0.0, 0.5 * math.pi, size),
-            _cap_patches(p1, -axis, r, 0.0, 0.5 * math.pi, size),
-        ]
-    else:
-        lo, hi = np.asarray(shape.corner_min), np.asarray(shape.corner_max)
-        pos, nrm, area, half = [], [], [], []
-        for a in range(3):
-            b, c = (a + 1) % 3, (a + 2) % 3
-            nb = max(1, math.ceil((hi[b] - lo[b]) / size))
-            nc = max(1, math.ceil((hi[c] - lo[c]) / size))
-            db, dc = (hi[b] - lo[b]) / nb, (hi[c] - lo[c]) / nc
-            for side, coord in ((-1.0, lo[a]), (1.0, hi[a])):
-                for i in range(nb):
-                    for j in range(nc):
-                        p = np.empty(3)
-                        p[a], p[b], p[c] = coord, lo[b] + (i + 0.5) * db, lo[c] + (j + 0.5) * dc
-                        n = np.zeros(3)
-                        n[a] = side
-                        pos.append(p), nrm.append(n), area.append(db * dc), half.append(0.5 * max(db, dc))
-        parts = [(pos, nrm, area, half)]
+        return [_cap_patches(np.asarray(shape.center), np.array([0.0, 1.0, 0.0]), shape.radius, 0.0, math.pi, size)]
+    if shape.type == "capsule":
+        return _capsule_parts(shape, size)
+    lo, hi = np.asarray(shape.corner_min), np.asarray(shape.corner_max)
+    pos, nrm, area, half = [], [], [], []
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        nb = max(1, math.ceil((hi[b] - lo[b]) / size))
+        nc = max(1, math.ceil((hi[c] - lo[c]) / size))
+        db, dc = (hi[b] - lo[b]) / nb, (hi[c] - lo[c]) / nc
+        for side, coord in ((-1.0, lo[a]), (1.0, hi[a])):
+            for i in range(nb):
+                for j in range(nc):
+                    p = np.empty(3)
+                    p[a], p[b], p[c] = coord, lo[b] + (i + 0.5) * db, lo[c] + (j + 0.5) * dc
+                    n = np.zeros(3)
+                    n[a] = side
+                    pos.append(p), nrm.append(n), area.append(db * dc), half.append(0.5 * max(db, dc))
+    return [(pos, nrm, area, half)]
+
+
+def _elements(parts: list) -> Elements:
     cat = [np.concatenate([np.asarray(p[k], float).reshape(-1, 3 if k < 2 else 1) for p in parts]) for k in range(4)]
     return Elements(pos=cat[0], normal=cat[1], area=cat[2][:, 0], half_size=cat[3][:, 0])
+
+
+def shape_elements(shape: ShapeConfig, size: float) -> Elements:
+    """Surface patches of one shape with edges of about ``size`` [m] or less (a capsule's cylinder first)."""
+    return _elements(_shape_parts(shape, size))
+
+
+def drag_elements(shape: ShapeConfig, size: float) -> Elements:
+    """The patches whose drag is summed element by element (kernels/drag.py): all of a sphere's or a box's,
+    a capsule's hemispheres (its cylinder is integrated ring by ring: kernels/cylinder_drag.py)."""
+    parts = _shape_parts(shape, size)
+    return _elements(parts[1:] if shape.type == "capsule" else parts)
 
 
 def box_voxel_grid(shape: ShapeConfig, size: float) -> np.ndarray:
