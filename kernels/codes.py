@@ -33,7 +33,7 @@ class DragModel(IntEnum):
 
 
 class Correlation(IntEnum):
-    """C_d(Re) correlation of a shape (ModelArrays.group_correlation)."""
+    """C_d(Re) correlation (kernels/drag.py drag_coefficient): spheres the sphere's; capsules and boxes the cylinder's."""
 
     SPHERE = 0
     CYLINDER = 1

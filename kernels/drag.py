@@ -5,9 +5,9 @@ A_n = A max(0, n . v/|v|), F = -1/2 rho |v|^2 A_n C_d mu v/|v| = -1/2 rho C_d mu
 applied at the centroid. An element that the surface crosses contributes the immersed
 fraction of its vertical extent (linear in the level), so the force changes continuously
 with the level. Each body sums its elements in its own frame, where they are constants
-(element_drag_sums), skipping element groups above the level; a capsule's cylinder is
-integrated ring by ring instead (cylinder_drag.py) into the same sums (dragsums), which
-drag_sums_wrench turns into the force and its moment.
+(element_drag_sums), skipping element groups above the level; a capsule's cylinder
+(cylinder_drag.py) and a sphere (sphere_drag.py) are integrated ring by ring instead into the same
+sums (dragsums), which drag_sums_wrench turns into the force and its moment.
 
 Reynolds-number drag (DRAG_REYNOLDS): C_d(Re) of the shape's correlation (F. M. White, Viscous
 Fluid Flow: sphere_drag_coefficient, cylinder_drag_coefficient; 0 < Re <= 2e5) with
@@ -147,7 +147,7 @@ def element_drag_sums(
                     if drag_model == DRAG_REYNOLDS:
                         if group_cd < ZERO:
                             speed = wp.length(vc + wp.cross(omega, model.group_center[g]))
-                            group_cd = drag_coefficient(model.group_correlation[g], re_scale * model.group_length[g] * speed)
+                            group_cd = drag_coefficient(CORRELATION_CYLINDER, re_scale * model.group_length[g] * speed)
                         a = a * group_cd
                     if not wet:
                         a = a * element_immersion(wp.dot(up, r), el.half_size, wp.dot(up, wp.spatial_top(el.line)), depth)

@@ -1,5 +1,6 @@
 """Liquid forces (SPEC sections 5 and 5b): drag (drag.py: surface elements; cylinder_drag.py: a
-capsule's cylinder by exact ring integrals along a Gauss-Legendre rule), buoyancy and added mass
+capsule's cylinder by exact ring integrals along a Gauss-Legendre rule; sphere_drag.py: a sphere by
+closed forms and rings about the flow), buoyancy and added mass
 (buoyancy.py) of every shape, summed per body.
 
 The liquid fills y < level with density rho [kg/m^3], a viscosity and a drag
@@ -20,9 +21,10 @@ With no liquid (level <= 0) nothing is computed.
 import warp as wp
 
 from .buoyancy import shape_added_inertia, shape_buoyancy_moments
-from .codes import DRAG_REYNOLDS, SHAPE_CAPSULE
+from .codes import DRAG_REYNOLDS, SHAPE_CAPSULE, SHAPE_SPHERE
 from .cylinder_drag import cylinder_drag_sums
 from .drag import drag_sums_wrench, element_drag_sums, reynolds_scale
+from .sphere_drag import sphere_drag_sums
 from .spatial import HALF, ONE, ZERO, f64, force_at_point, point_velocity, spatial_vector, spmat, spvec, vec3
 from .types import DataArrays, ModelArrays
 
@@ -35,7 +37,7 @@ def body_drag_sum(
 ) -> spvec:
     """Integral over body ``i``'s wet surface of max(0, n.v) v dA, as a spatial force about o [m^5/s^2,
     m^4/s^2]; times -1/2 rho C_d mu it is the body's drag (with DRAG_REYNOLDS the integrand carries C_d(Re):
-    times -1/2 rho C_d). Its surface elements and its capsules' cylinders give the sums S0, S1, S2 of
+    times -1/2 rho C_d). Its surface elements, its capsules' cylinders and its spheres give the sums S0, S1, S2 of
     a, a r, a r r^T (a = max(0, n.v) dA, body frame), and with v = v_c + omega x r:
     F = S0 v_c + omega x S1, T = S1 x v_c + (tr(S2) 1 - S2) omega."""
     pos = data.body_pos[cid, i]
@@ -53,6 +55,8 @@ def body_drag_sum(
             sums = sums + cylinder_drag_sums(
                 model.shape_a[s], model.shape_b[s], model.shape_radius[s], vc, omega, up, depth, drag_model, re_scale
             )
+        elif model.shape_type[s] == SHAPE_SPHERE:
+            sums = sums + sphere_drag_sums(model.shape_a[s], model.shape_radius[s], vc, omega, up, depth, drag_model, re_scale)
         s += 1
     w = drag_sums_wrench(sums, vc, omega)
     f_world = wp.quat_rotate(rot, wp.spatial_bottom(w))

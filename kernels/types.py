@@ -58,7 +58,7 @@ class ModelArrays:
     gravity: vec3  # [m/s^2]
     timestep: f64  # [s]
     # liquid model (kernels/liquid.py): surface elements sorted by body, shapes, box voxels
-    elements: wp.array(dtype=SurfaceElement)  # surface elements but a capsule's cylinder, sorted by body (ne,)
+    elements: wp.array(dtype=SurfaceElement)  # surface elements but a sphere's and a capsule's cylinder, by body (ne,)
     body_group_start: wp.array(dtype=int)  # first element group of each body (nb,)
     body_group_count: wp.array(dtype=int)  # element groups of each body (nb,)
     group_elem_start: wp.array(dtype=int)  # first element of each group (ng,)
@@ -66,7 +66,6 @@ class ModelArrays:
     group_center: wp.array(dtype=vec3)  # bounding-sphere centre of a group, body frame [m] (ng,)
     group_reach: wp.array(dtype=f64)  # its radius plus the group's largest element half-size [m] (ng,)
     group_length: wp.array(dtype=f64)  # characteristic length of the group's shape for Re [m] (ng,)
-    group_correlation: wp.array(dtype=int)  # C_d(Re) correlation of that shape: 0 sphere, 1 cylinder (ng,)
     body_bound_radius: wp.array(dtype=f64)  # radius about the CoM enclosing the body's shapes [m] (nb,)
     shape_body: wp.array(dtype=int)  # (ns,), sorted by body
     body_shape_start: wp.array(dtype=int)  # first shape of each body (nb,)

@@ -5,15 +5,14 @@ import numpy as np
 import pytest
 import warp as wp
 
+from support.drag_sums import shape_wrench
 from warpwalk.character import ShapeConfig
-from warpwalk.kernels.cylinder_drag import arcmoments, cylinder_drag_sums, wet_facing_arc_moments
-from warpwalk.kernels.drag import drag_sums_wrench
-from warpwalk.kernels.spatial import spvec
+from warpwalk.kernels.codes import SHAPE_CAPSULE
+from warpwalk.kernels.cylinder_drag import arcmoments, wet_facing_arc_moments
 from warpwalk.surface import shape_elements
 
 wp.set_module_options({"enable_backward": False})
 
-f64 = wp.float64
 vec3 = wp.vec3d
 
 
@@ -23,35 +22,9 @@ def _arc_kernel(c: wp.array(dtype=vec3), out: wp.array(dtype=arcmoments)):
     out[i] = wet_facing_arc_moments(c[i][0], c[i][1], c[i][2])
 
 
-@wp.kernel
-def _cylinder_kernel(
-    ends: wp.array2d(dtype=vec3),
-    radius: f64,
-    motion: wp.array2d(dtype=vec3),
-    depth: wp.array(dtype=f64),
-    drag_model: int,
-    re_scale: f64,
-    out: wp.array(dtype=spvec),
-):
-    i = wp.tid()
-    vc = motion[i, 0]
-    omega = motion[i, 1]
-    sums = cylinder_drag_sums(ends[i, 0], ends[i, 1], radius, vc, omega, motion[i, 2], depth[i], drag_model, re_scale)
-    out[i] = drag_sums_wrench(sums, vc, omega)
-
-
 def cylinder_wrench(p1, p2, radius, vc, omega, up, depth, drag_model=0, re_scale=0.0):
     """(torque about the body origin, force) of the ring quadrature for rows of motions (n, 3) each."""
-    n = len(vc)
-    ends = np.stack([np.broadcast_to(p1, (n, 3)), np.broadcast_to(p2, (n, 3))], axis=1)
-    motion = np.stack([vc, omega, np.broadcast_to(up, (n, 3))], axis=1)
-    out = wp.zeros(n, dtype=spvec, device="cpu")
-    wp.launch(_cylinder_kernel, n, [wp.array(ends, dtype=vec3, device="cpu"), radius,
-                                    wp.array(motion, dtype=vec3, device="cpu"),
-                                    wp.array(np.broadcast_to(depth, (n,)).astype(float), dtype=f64, device="cpu"),
-                                    drag_model, re_scale, out], device="cpu")  # fmt: skip
-    w = out.numpy()
-    return w[:, :3], w[:, 3:]
+    return shape_wrench(SHAPE_CAPSULE, p1, p2, radius, vc, omega, up, depth, drag_model, re_scale)
 
 
 def element_wrench(el, vc, omega, up, depth):
@@ -169,15 +142,16 @@ def test_continuous_in_level():
 
 
 @pytest.mark.parametrize("level", [0.5, 1.0])
-def test_the_bip_drag_agrees_with_the_cylinders_elements(model, monkeypatch, level):
+def test_the_bip_drag_agrees_with_the_elements(model, monkeypatch, level):
     # the same states with each capsule's cylinder as the model's surface elements (the drag before the
-    # rings): every body's drag force within the elements' error (measured 0.5 % of its largest drag over
-    # the batch at most; bound 1.5 %), the totals within 0.6 % (measured 0.3 %)
+    # rings) and each sphere as elements 8 times finer (the toes' spheres had 6 patches, up to 17 % off): every
+    # body's drag force within the elements' error (measured 0.5 % of its largest drag over the batch at
+    # most; bound 1.5 %), the totals within 0.6 % (measured 0.3 %)
     import warpwalk as ww
     import warpwalk.model as model_module
     from warpwalk.poses import standing_pose
 
-    monkeypatch.setattr(model_module, "drag_elements", shape_elements)
+    monkeypatch.setattr(model_module, "drag_elements", lambda s, size: shape_elements(s, size / 8 if s.type == "sphere" else size))
     elements = model_module.load_character()
     elements.arrays.body_shape_count = wp.zeros_like(elements.arrays.body_shape_count)
     rng = np.random.default_rng(4)

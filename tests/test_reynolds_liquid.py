@@ -19,10 +19,11 @@ from support.cli import run_cli
 from warpwalk.balls import BallThrows
 from warpwalk.character import ShapeConfig
 from warpwalk.kernels import step as K
+from warpwalk.kernels.codes import Correlation
 from warpwalk.kernels.drag import cylinder_drag_coefficient, drag_coefficient, sphere_drag_coefficient
 from warpwalk.launch import launch
 from warpwalk.liquid import LiquidSchedule, liquid_arrays
-from warpwalk.model import CORRELATIONS, build_model
+from warpwalk.model import build_model
 from warpwalk.poses import standing_pose
 from warpwalk.state import State, make_data, make_joint_control
 
@@ -74,7 +75,7 @@ def test_seed_model_unchanged_bit_for_bit():
 def test_drag_coefficients_follow_the_correlations(re):
     assert float(sphere_drag_coefficient(f64(re))) == pytest.approx(white_sphere(re), rel=1e-13)
     assert float(cylinder_drag_coefficient(f64(re))) == pytest.approx(float(white_cylinder(re)), rel=1e-13)
-    assert float(drag_coefficient(CORRELATIONS["sphere"], f64(re))) == float(sphere_drag_coefficient(f64(re)))
+    assert float(drag_coefficient(int(Correlation.SPHERE), f64(re))) == float(sphere_drag_coefficient(f64(re)))
 
 
 def test_drag_coefficients_at_hand_computed_points():
@@ -87,7 +88,7 @@ def test_drag_coefficients_at_hand_computed_points():
     lamb = math.pi * math.e**3 / (3.5 - np.euler_gamma)
     assert float(cylinder_drag_coefficient(f64(8.0 / math.e**3))) == pytest.approx(lamb, rel=1e-13)
     # outside [1e-9, 2e5] the correlations are held at their ends
-    assert float(drag_coefficient(CORRELATIONS["cylinder"], f64(1e7))) == float(cylinder_drag_coefficient(f64(2e5)))
+    assert float(drag_coefficient(int(Correlation.CYLINDER), f64(1e7))) == float(cylinder_drag_coefficient(f64(2e5)))
 
 
 @pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (0.0, 0.6, 0.8)])
@@ -290,8 +291,9 @@ def _on_surface(shape, p):
 
 
 def test_element_groups_stay_on_one_shape():
-    # a body with a sphere, a capsule and a box: no culling group straddles two shapes, and each group's
-    # Re length and correlation are its shape's (sphere: diameter, sphere; capsule: diameter; box: smallest edge)
+    # a body with a sphere, a capsule and a box: no culling group straddles two shapes, the sphere has none
+    # (its drag is taken ring by ring: tests/test_sphere_drag.py), and each group's Re length is its
+    # shape's (capsule: its diameter; box: its smallest edge; both with the cylinder's correlation)
     shapes = (
         ShapeConfig(type="sphere", center=(0.0, 0.2, 0.0), radius=0.07),
         ShapeConfig(type="capsule", p1=(0.0, 0.0, 0.0), p2=(0.0, -0.23, 0.0), radius=0.04),
@@ -299,10 +301,9 @@ def test_element_groups_stay_on_one_shape():
     )
     m = single_body(shapes[0], 5.0, (0.1, 0.1, 0.1))
     m = build_model(dataclasses.replace(m.config, body=(dataclasses.replace(m.config.body[0], shapes=shapes),)))
-    start, count = m.group_elem_start.numpy(), m.group_elem_count.numpy()
-    length, corr = m.group_length.numpy(), m.group_correlation.numpy()
+    start, count, length = m.group_elem_start.numpy(), m.group_elem_count.numpy(), m.group_length.numpy()
     pos = m.elements.numpy()["pos"]
-    expected = [(0.14, CORRELATIONS["sphere"]), (0.08, CORRELATIONS["cylinder"]), (0.05, CORRELATIONS["cylinder"])]
+    expected = [None, 0.08, 0.05]
     seen = set()
     for g in range(len(start)):
         p = pos[start[g] : start[g] + count[g]]
@@ -310,8 +311,8 @@ def test_element_groups_stay_on_one_shape():
         assert len(owners) == 1, g
         k = owners[0]
         seen.add(k)
-        assert (length[g], corr[g]) == pytest.approx(expected[k])
-    assert seen == {0, 1, 2} and count.sum() == len(pos) and (count <= 8).all()
+        assert length[g] == pytest.approx(expected[k])
+    assert seen == {1, 2} and count.sum() == len(pos) and (count <= 8).all()
 
 
 if __name__ == "__main__":  # re-record the seed liquid's outputs for the same states

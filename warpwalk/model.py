@@ -17,7 +17,7 @@ import warp as wp
 
 from .character import CharacterConfig, JointConfig, ShapeConfig, load_character_config
 from .kernels import codes
-from .kernels.codes import Correlation, JointType, ShapeType, by_name
+from .kernels.codes import JointType, ShapeType, by_name
 from .kernels.types import ModelArrays, SurfaceElement
 from .runtime import DEVICE, make_struct
 from .surface import box_voxel_grid, drag_elements, shape_volume
@@ -223,7 +223,6 @@ def build_model(cfg: CharacterConfig) -> Model:
 
 
 SHAPE_TYPES = by_name(ShapeType)
-CORRELATIONS = by_name(Correlation)  # C_d(Re) correlation codes (kernels/drag.py)
 
 
 def _bound_radius(s: ShapeConfig) -> float:
@@ -264,12 +263,12 @@ def _element_groups(body: np.ndarray, shape: np.ndarray, pos: np.ndarray, half: 
     }, np.asarray(g_shape, int)
 
 
-def _reynolds_length(s: ShapeConfig) -> tuple[float, int]:
-    """Characteristic length for the Reynolds number [m] and C_d(Re) correlation (kernels/drag.py) of a
-    shape: a sphere's diameter (sphere correlation), a capsule's diameter, a box's smallest edge (cylinder)."""
+def _reynolds_length(s: ShapeConfig) -> float:
+    """Characteristic length for the Reynolds number [m] of a shape's surface elements (the cylinder's
+    C_d(Re), kernels/drag.py): a capsule's diameter (its hemispheres), a box's smallest edge."""
     if s.type == "box":
-        return float(np.min(np.subtract(s.corner_max, s.corner_min))), CORRELATIONS["cylinder"]
-    return 2.0 * s.radius, CORRELATIONS["sphere" if s.type == "sphere" else "cylinder"]
+        return float(np.min(np.subtract(s.corner_max, s.corner_min)))
+    return 2.0 * s.radius
 
 
 def _element_records(pos, normal, area, half) -> np.ndarray:
@@ -310,8 +309,7 @@ def _liquid_arrays(cfg: CharacterConfig, shapes, nb: int) -> dict:
     return {
         "elements": (_element_records(pos, normal, np.concatenate(ea), half), SurfaceElement),
         **groups,
-        "group_length": ([reynolds[k][0] for k in g_shape], wp.float64),
-        "group_correlation": ([reynolds[k][1] for k in g_shape], int),
+        "group_length": ([reynolds[k] for k in g_shape], wp.float64),
         "body_bound_radius": (bound, wp.float64),
         "shape_body": ([i for i, _ in shapes], int),
         "body_shape_start": (np.searchsorted([i for i, _ in shapes], np.arange(nb)), int),

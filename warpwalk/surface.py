@@ -6,7 +6,8 @@ edge) used to find the immersed fraction of a patch that the liquid surface
 crosses. Patches follow the shape exactly, so their areas sum to the shape's
 exact surface area at any resolution:
 
-- sphere: latitude-longitude patches (areas r^2 dphi (cos t0 - cos t1));
+- sphere: latitude-longitude patches (areas r^2 dphi (cos t0 - cos t1); the drag integrates a sphere
+  ring by ring instead, drag_elements);
 - capsule: cylinder rings x sectors, plus latitude-longitude hemispheres (the drag sums the
   hemispheres' patches, drag_elements, and integrates the cylinder ring by ring);
 - box: each face split into a grid.
@@ -123,8 +124,11 @@ def shape_elements(shape: ShapeConfig, size: float) -> Elements:
 
 
 def drag_elements(shape: ShapeConfig, size: float) -> Elements:
-    """The patches whose drag is summed element by element (kernels/drag.py): all of a sphere's or a box's,
-    a capsule's hemispheres (its cylinder is integrated ring by ring: kernels/cylinder_drag.py)."""
+    """The patches whose drag is summed element by element (kernels/drag.py): all of a box's, a capsule's
+    hemispheres (its cylinder is integrated ring by ring: kernels/cylinder_drag.py), none of a sphere's
+    (kernels/sphere_drag.py)."""
+    if shape.type == "sphere":
+        return _elements([((), (), (), ())])
     parts = _shape_parts(shape, size)
     return _elements(parts[1:] if shape.type == "capsule" else parts)
 
