@@ -163,7 +163,7 @@ class LimitConfig:
 class LiquidModelConfig:
     """Resolution of the liquid model (SPEC section 5); defaults chosen by the convergence test."""
 
-    element_size: float  # m: edges of the drag's surface elements at most (a capsule's cylinder: rings instead)
+    element_size: float  # m: edges of the drag's surface elements at most (a sphere and a capsule's cylinder: rings instead)
     capsule_slices: int  # slabs along a capsule's cylinder (each hemisphere: half as many) for buoyancy
     voxel_size: float  # m: box voxels for buoyancy have edges no longer than this
 
