@@ -17,7 +17,7 @@ import warp as wp
 
 from .codes import CORRELATION_CYLINDER, DRAG_REYNOLDS
 from .drag import dragsums, drag_coefficient
-from .spatial import HALF, ONE, ZERO, f64, vec3
+from .spatial import HALF, ONE, ZERO, f64, unit_perpendicular, vec3
 
 wp.set_module_options({"enable_backward": False})
 
@@ -126,10 +126,7 @@ def cylinder_drag_sums(
     seg = p2 - p1
     length = wp.length(seg)
     d = seg / length
-    b1 = wp.cross(d, vec3(ONE, ZERO, ZERO))
-    if wp.abs(d[0]) > f64(0.9):
-        b1 = wp.cross(d, vec3(ZERO, ONE, ZERO))
-    b1 = wp.normalize(b1)
+    b1 = unit_perpendicular(d)
     b2 = wp.cross(d, b1)
     v0 = vc + wp.cross(omega, p1)
     a1w = wp.cross(omega, d)

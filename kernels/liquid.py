@@ -12,7 +12,7 @@ cid % rows), and each row names its drag model:
 - Reynolds-number drag (DRAG_REYNOLDS): viscosity = dynamic viscosity eta [Pa s],
   drag coefficient C_d(Re) of the shape's correlation times the row's C_d entry
   (1: the published correlation), with Re = rho |v| D / eta from the local speed |v|
-  (of the element group's centre or the cylinder ring's, see body_drag_sum) and the shape's characteristic
+  (of the element group's centre, the cylinder ring's or the sphere's, see body_drag_sum) and the shape's characteristic
   length D (sphere or capsule diameter, a box's smallest edge: group_length).
 
 With no liquid (level <= 0) nothing is computed.

@@ -106,6 +106,15 @@ def force_at_point(point: vec3, force: vec3) -> spvec:
 
 
 @wp.func
+def unit_perpendicular(axis: vec3) -> vec3:
+    """A unit vector perpendicular to the unit ``axis``: axis x e_x, or axis x e_y where the axis is near e_x."""
+    p = wp.cross(axis, vec3(ONE, ZERO, ZERO))
+    if wp.abs(axis[0]) > f64(0.9):
+        p = wp.cross(axis, vec3(ZERO, ONE, ZERO))
+    return wp.normalize(p)
+
+
+@wp.func
 def point_velocity(twist: spvec, point: vec3) -> vec3:
     """Velocity [m/s] of the body point at ``point`` (relative to o) for a body twist (w, v_o)."""
     return wp.spatial_bottom(twist) + wp.cross(wp.spatial_top(twist), point)

@@ -21,7 +21,7 @@ import warp as wp
 
 from .codes import CORRELATION_SPHERE, DRAG_REYNOLDS
 from .drag import dragsums, drag_coefficient
-from .spatial import HALF, ONE, PI, ZERO, f64, vec3
+from .spatial import HALF, ONE, PI, ZERO, f64, unit_perpendicular, vec3
 
 wp.set_module_options({"enable_backward": False})
 
@@ -107,9 +107,7 @@ def sphere_drag_sums(
     if u_perp > f64(1.0e-12):
         e1 = e1 / u_perp
     else:  # flow along the vertical: the rings are horizontal, each wholly wet or dry
-        e1 = wp.normalize(wp.cross(vh, vec3(ONE, ZERO, ZERO)))
-        if wp.abs(vh[0]) > f64(0.9):
-            e1 = wp.normalize(wp.cross(vh, vec3(ZERO, ONE, ZERO)))
+        e1 = unit_perpendicular(vh)
     e2 = wp.cross(vh, e1)
     band = u_perp * wp.sqrt(wp.max(ZERO, ONE - z0 * z0))
     c_lo = wp.clamp(z0 * u_par - band, ZERO, ONE)
