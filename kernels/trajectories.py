@@ -51,7 +51,8 @@ def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     stay the sets').
     The spline is linear in its key values and the blend's weights sum to 1, so that is the blend
     plus (rule - the blended last key) times the last key's cardinal function.
-    Either way w.heavy times the curve of the heavy-liquid offsets is added (the same knot phases)."""
+    Either way w.heavy and w.deep times the curves of the heavy- and deep-liquid offsets are added (the same
+    knot phases)."""
     n = ctrl.comp_knots[c]
     if ctrl.variant_count == 0:
         v = catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, w.row, c, n)
@@ -63,6 +64,8 @@ def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
             v = v + (rule - last) * catmull_rom(phase, ctrl.variant_phase, ctrl.back_basis, 0, c, n)
     if w.heavy > ZERO:
         v = v + w.heavy * catmull_rom(phase, ctrl.knot_phase, ctrl.heavy_knot_value, 0, c, n)
+    if w.deep > ZERO:
+        v = v + w.deep * catmull_rom(phase, ctrl.knot_phase, ctrl.deep_knot_value, 0, c, n)
     return v
 
 

@@ -90,6 +90,11 @@ class ControllerArrays:
     heavy_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
     heavy_factor_low: f64  # liquid drag factor (drag.py liquid_drag_factor) at and below which the weight is 0
     heavy_factor_high: f64  # ... at and above which it is 1 (both 0: no heavy-liquid set)
+    # deep-liquid set: offsets added to the scalars and knot values, weighted by deep_weight (walker.py)
+    deep_params: wp.array(dtype=f64)  # offsets of the scalars, columns P_* (NUM_PARAMS,)
+    deep_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
+    deep_level_low: f64  # liquid level [m] at and below which the weight is 0
+    deep_level_high: f64  # ... at and above which it is 1 (both 0: no deep-liquid set)
     # state combiner (SPEC 6.11): trajectory sets on a grid of desired speeds x liquid levels
     variant_count: int  # 0: no variants, the knot arrays above are used
     variant_speeds: wp.array(dtype=f64)  # increasing [m/s] (NS,)

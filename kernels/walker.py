@@ -41,6 +41,7 @@ class Walker:
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
     level: f64  # liquid level now [m]
     heavy: f64  # weight in [0, 1] of the heavy-liquid offsets on the scalars and curves (heavy_weight)
+    deep: f64  # weight in [0, 1] of the deep-liquid offsets on the scalars and curves (deep_weight)
     g_eff: f64  # apparent gravity (weight minus buoyancy, per unit mass) [m/s^2]
     drag_accel: vec3  # averaged liquid drag per unit mass, world, horizontal [m/s^2]
     side: f64  # +1 if the swing leg is the left one
@@ -59,10 +60,20 @@ def heavy_weight(ctrl: ControllerArrays, liquid: wp.vec4d, drag_model: int) -> f
 
 
 @wp.func
+def deep_weight(ctrl: ControllerArrays, liquid: wp.vec4d) -> f64:
+    """Weight of the deep-liquid set in ``liquid`` = (level [m], density, viscosity, C_d): 0 without liquid
+    (level or density <= 0) or without a set, else the level mapped linearly from 0 at deep_level_low to 1 at
+    deep_level_high, clamped."""
+    if liquid[0] <= ZERO or liquid[1] <= ZERO or ctrl.deep_level_high <= ctrl.deep_level_low:
+        return ZERO
+    return wp.clamp((liquid[0] - ctrl.deep_level_low) / (ctrl.deep_level_high - ctrl.deep_level_low), ZERO, ONE)
+
+
+@wp.func
 def param(w: Walker, ctrl: ControllerArrays, k: int) -> f64:
     """Controller scalar k (columns P_* of ControllerArrays.params) of candidate w.cid, plus w.heavy
-    times its heavy-liquid offset."""
-    return ctrl.params[w.cid % ctrl.params.shape[0], k] + w.heavy * ctrl.heavy_params[k]
+    times its heavy-liquid offset and w.deep times its deep-liquid offset."""
+    return ctrl.params[w.cid % ctrl.params.shape[0], k] + w.heavy * ctrl.heavy_params[k] + w.deep * ctrl.deep_params[k]
 
 
 @wp.func
@@ -145,6 +156,7 @@ def make_walker(
     w.cid = cid
     w.level = liquid[0]
     w.heavy = heavy_weight(ctrl, liquid, drag_model)
+    w.deep = deep_weight(ctrl, liquid)
     w.row = cid % ctrl.knot_phase.shape[0]
     w.origin = data.body_pos[cid, 0]
     com, com_vel = center_of_mass(cid, model, data, w.origin)

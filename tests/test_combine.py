@@ -5,6 +5,7 @@ the shipped combined controller's walks."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -14,7 +15,7 @@ import tomli_w
 import warp as wp
 
 from support.cli import assert_one_line_error, run_main
-from support.controller_files import default_without_heavy_set
+from support.controller_files import default_without_liquid_sets
 from warpwalk.combine import CHECK_CELLS, SWING_ANKLE, combine, walk_cells
 from warpwalk.commands.options import options_named
 from warpwalk.controller import default_controller_path, load_controller_config
@@ -222,7 +223,7 @@ def test_state_combiner_and_the_back_level_rule(model, tmp_path, back_keys, rule
     h now, its other keys stay the set's: before the third-last key the curve is the sets' own blend.
     With the rule off (``back_level_rule = false``) every curve is the sets' own blend."""
     speeds, levels = (0.3, 0.7), (0.0, 0.5, 1.0)
-    base = default_without_heavy_set()
+    base = default_without_liquid_sets()
     if back_keys:
         base = base.replace("knots = [[0.0, -0.003098]]", f"knots = {back_keys}", 1)
     if not rule:
@@ -309,8 +310,12 @@ def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
 
 def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
     """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study on
-    the shipped default (docs/paper_study/sweeps)."""
+    the shipped default (docs/paper_study/sweeps), but for the default's deep-liquid set: the study ran before
+    it (2026-12-24) and its manual-swing sets do not walk with it (docs/paper_study.md), so the shipped file
+    is the study's own, without the set, until the study is rerun."""
     study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
     out = tmp_path / "combined.toml"
     combine([study / "paper", study / "paper_deep"], out)
-    assert load_controller_config(out) == load_controller_config(PAPER_COMBINED)
+    written, shipped = load_controller_config(out), load_controller_config(PAPER_COMBINED)
+    assert written.deep_liquid == load_controller_config().deep_liquid and shipped.deep_liquid is None
+    assert dataclasses.replace(written, deep_liquid=None) == shipped

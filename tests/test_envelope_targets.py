@@ -2,7 +2,7 @@
 default controller walks: 60 s from standing, speed over the last 20 s, a batch per grid.
 
 The full target (>= 95 % of the default envelope grid, no fall anywhere) is not met: README, "What the
-default controller reaches" (no fall on its grid, but 92 of the 120 cells). These cells keep the part
+default controller reaches" (no fall on its grid, but 100 of the 120 cells). These cells keep the part
 that holds from regressing, and so does the default grid's no fall.
 """
 
@@ -19,7 +19,9 @@ GRIDS = [
     ((0.5,), (0.25,), "920:3,1100:4"),  # heavier liquids at a shallow level
     ((1.0,), (0.0, 0.5), "1000:1"),  # fast on land and to the hips in water
     ((0.7,), (0.5,), "1200:1.9,920:3"),  # heavier liquids to the hips
-    ((0.7,), (0.75,), "1200:1.9"),  # ... and beyond
+    ((0.7,), (0.75,), "1200:1.9,920:3"),  # ... and beyond
+    ((0.5,), (1.0,), "1200:1.9,920:3"),  # to the chest in heavier liquids, the forearms carried out of them
+    ((0.7,), (1.0,), "1025:1.08"),  # ... and in sea water
     ((0.5, 0.7), (0.5,), "1100:4,1300:2.5"),
     ((0.5,), (0.75,), "1100:4,1300:2.5"),  # the heaviest liquids above the knees
     ((1.0,), (0.25,), "1200:1.9,920:3,1300:2.5"),  # fast in the heavier liquids at a shallow level
@@ -36,7 +38,7 @@ def cells(model):
 
 
 def test_coarse_envelope_meets_the_target(cells):
-    assert len(cells) == 34
+    assert len(cells) == 38
     missed = [f"{c.liquid} {c.speed} m/s {c.level} m: " + ("fell" if c.fell else f"{c.speed_error:.2%}, {c.max_stance_slip_m * 1000:.1f} mm")
               for c in cells if not c.meets_target]  # fmt: skip
     assert not missed, missed

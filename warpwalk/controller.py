@@ -187,12 +187,31 @@ class HeavyLiquidConfig:
     knots: dict[str, tuple[float, ...]] = field(default_factory=dict)  # curve name -> values at the base's knot phases
 
     def check(self, err):
-        lo, hi = self.drag_factor
-        if not 0 <= lo < hi:
-            err("drag_factor", f"must be [low, high] with 0 <= low < high, got {list(self.drag_factor)}")
-        for name in self.params:
-            if name not in PARAM_NAMES:
-                err(f"params.{name}", f"unknown controller scalar (expected one of: {', '.join(PARAM_NAMES)})")
+        check_value_set(err, "drag_factor", self.drag_factor, self.params)
+
+
+@dataclass(frozen=True)
+class DeepLiquidConfig:
+    """A set of scalars and knot values for liquid that reaches the arms (warpwalk's addition to SPEC 6),
+    weighted by the liquid level [m]: 0 at and below level[0], 1 at and above level[1], linear between (0 on
+    land). Added as the heavy-liquid set's are (weight x (set value - base value)), after it."""
+
+    level: tuple[float, float]  # m
+    params: dict[str, float] = field(default_factory=dict)  # scalar name (PARAM_NAMES) -> value
+    knots: dict[str, tuple[float, ...]] = field(default_factory=dict)  # curve name -> values at the base's knot phases
+
+    def check(self, err):
+        check_value_set(err, "level", self.level, self.params)
+
+
+def check_value_set(err, key: str, bounds: tuple[float, float], params: dict[str, float]):
+    """A heavy- or deep-liquid set's checks: its weight's ``bounds`` ``key`` = [low, high] and scalar names."""
+    lo, hi = bounds
+    if not 0 <= lo < hi:
+        err(key, f"must be [low, high] with 0 <= low < high, got {list(bounds)}")
+    for name in params:
+        if name not in PARAM_NAMES:
+            err(f"params.{name}", f"unknown controller scalar (expected one of: {', '.join(PARAM_NAMES)})")
 
 
 @dataclass(frozen=True)
@@ -269,6 +288,7 @@ class ControllerConfig:
     combiner: CombinerConfig = CombinerConfig()
     liquid: LiquidCompensationConfig = LiquidCompensationConfig()
     heavy_liquid: HeavyLiquidConfig | None = None
+    deep_liquid: DeepLiquidConfig | None = None
 
     def check(self, err):
         if self.step_time <= 0:

@@ -155,7 +155,7 @@ def build_controller(model: Model, cfg: ControllerConfig) -> Controller:
         swing_coronal_comp=nc - 1,
         params=wp.array(params[None], dtype=wp.float64, device=DEVICE),
         **_combiner_arrays(cfg, names, phase, value, count),
-        **_heavy_arrays(cfg, names, params, value, count),
+        **_value_set_arrays(cfg, names, params, value, count),
         transition_phase=cfg.transition_phase,
         transition_force=cfg.transition_force,
         step_limit=ip.step_limit,
@@ -215,20 +215,23 @@ def _curve_values(cfg: ControllerConfig, what: str, curve: str, knots, names, co
     return c
 
 
-def _heavy_arrays(cfg: ControllerConfig, names, params, value, count) -> dict:
-    """Heavy-liquid fields of ControllerArrays: the set's offsets from the base scalars and knot values (zero
-    where the set is silent, and everywhere without a set)."""
-    h = cfg.heavy_liquid
-    dp, dv = np.zeros_like(params), np.zeros((1, *value.shape))
-    lo, hi = h.drag_factor if h else (0.0, 0.0)
-    for name, v in (h.params.items() if h else ()):
-        k = PARAM_NAMES.index(name)
-        dp[k] = v - params[k]
-    for curve, knots in (h.knots.items() if h else ()):
-        c = _curve_values(cfg, "heavy_liquid.knots", curve, knots, names, count)
-        dv[0, c, : count[c]] = np.asarray(knots) - value[c, : count[c]]
-    return dict(heavy_params=arr(dp, wp.float64), heavy_knot_value=wp.array(dv, dtype=wp.float64, device=DEVICE),
-                heavy_factor_low=lo, heavy_factor_high=hi)  # fmt: skip
+def _value_set_arrays(cfg: ControllerConfig, names, params, value, count) -> dict:
+    """Heavy- and deep-liquid fields of ControllerArrays: each set's offsets from the base scalars and knot
+    values (zero where the set is silent, and everywhere without a set) and its weight's bounds."""
+    out = {}
+    for key, s, low, high, bounds in (("heavy", cfg.heavy_liquid, "factor_low", "factor_high", "drag_factor"),
+                                      ("deep", cfg.deep_liquid, "level_low", "level_high", "level")):  # fmt: skip
+        dp, dv = np.zeros_like(params), np.zeros((1, *value.shape))
+        lo, hi = getattr(s, bounds) if s else (0.0, 0.0)
+        for name, v in (s.params.items() if s else ()):
+            k = PARAM_NAMES.index(name)
+            dp[k] = v - params[k]
+        for curve, knots in (s.knots.items() if s else ()):
+            c = _curve_values(cfg, f"{key}_liquid.knots", curve, knots, names, count)
+            dv[0, c, : count[c]] = np.asarray(knots) - value[c, : count[c]]
+        out |= {f"{key}_params": arr(dp, wp.float64), f"{key}_knot_value": wp.array(dv, dtype=wp.float64, device=DEVICE),
+                f"{key}_{low}": lo, f"{key}_{high}": hi}  # fmt: skip
+    return out
 
 
 def load_controller(model: Model, path: str | Path | None = None) -> Controller:

@@ -3,10 +3,11 @@
 from warpwalk.controller import default_controller_path
 
 
-def default_without_heavy_set() -> str:
-    """The default controller file's text without its heavy-liquid set, so that a test can change the base's
-    curves or give its own set. The set must be walk.toml's last table (checked), so that cutting it drops
-    nothing else."""
-    base, sep, table = default_controller_path().read_text().partition("\n[heavy_liquid]")
-    assert sep and "\n[" not in table, "walk.toml: [heavy_liquid] must be its last table"
+def default_without_liquid_sets() -> str:
+    """The default controller file's text without its deep- and heavy-liquid sets, so that a test can change
+    the base's curves or give its own sets. The sets must be walk.toml's last two tables, [deep_liquid] then
+    [heavy_liquid] (checked), so that cutting them drops nothing else."""
+    base, sep, tables = default_controller_path().read_text().partition("\n[deep_liquid]")
+    deep, sep2, heavy = tables.partition("\n[heavy_liquid]")
+    assert sep and sep2 and "\n[" not in deep + heavy, "walk.toml: [deep_liquid] then [heavy_liquid] must be its last tables"
     return base

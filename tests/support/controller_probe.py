@@ -18,7 +18,7 @@ from warpwalk.kernels.torques import (
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from warpwalk.kernels.walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
-from warpwalk.kernels.walker import Walker, heavy_weight, make_walker, param, set_stance
+from warpwalk.kernels.walker import Walker, deep_weight, heavy_weight, make_walker, param, set_stance
 
 wp.set_module_options({"enable_backward": False})
 
@@ -52,21 +52,23 @@ def probe_controller_curve(
 
 
 @wp.kernel
-def probe_heavy_liquid(
+def probe_liquid_sets(
     ctrl: ControllerArrays, liquid: wp.array(dtype=wp.vec4d), drag_model: wp.array(dtype=int), k: int, c: int,
-    phase: wp.array(dtype=f64), factor: wp.array(dtype=f64), weight: wp.array(dtype=f64), value: wp.array(dtype=f64),
-    curve_value: wp.array(dtype=f64),
+    phase: wp.array(dtype=f64), factor: wp.array(dtype=f64), weight: wp.array(dtype=f64), deep: wp.array(dtype=f64),
+    value: wp.array(dtype=f64), curve_value: wp.array(dtype=f64),
 ):  # fmt: skip
-    """For each (liquid, drag model, phase): liquid_drag_factor, heavy_weight, scalar k (param) and curve c at
-    the phase, with the desired speed 0."""
+    """For each (liquid, drag model, phase): liquid_drag_factor, heavy_weight, deep_weight, scalar k (param)
+    and curve c at the phase, with the desired speed 0."""
     i = wp.tid()
     w = Walker()
     w.cid = 0
     w.row = 0
     w.level = liquid[i][0]
     w.heavy = heavy_weight(ctrl, liquid[i], drag_model[i])
+    w.deep = deep_weight(ctrl, liquid[i])
     factor[i] = liquid_drag_factor(liquid[i], drag_model[i])
     weight[i] = w.heavy
+    deep[i] = w.deep
     value[i] = param(w, ctrl, k)
     curve_value[i] = curve(w, ctrl, c, phase[i])
 
