@@ -128,12 +128,15 @@ def test_the_deep_set_shifts_by_the_level_and_adds_to_the_heavy_set(model, tmp_p
                               ("root.x", None, None)):  # fmt: skip
             _, weight, deep, value, curve_value = probe(ctrl, liquids, reynolds, name, curve, phase)
             d_ref = np.where((liquids[:, 0] > 0) & (liquids[:, 1] > 0), np.clip((liquids[:, 0] - 0.4) / 0.5, 0, 1), 0.0)
+            f_ref = np.array([expected_factor(*row, r) for row, r in zip(liquids, reynolds)])
+            w_ref = np.where(liquids[:, 0] > 0, np.clip((f_ref - 1.5) / 1.5, 0, 1), 0.0)
             np.testing.assert_allclose(deep, d_ref, rtol=1e-12, atol=1e-15)
-            v_ref, c_ref = shifted(base, name, curve, phase, [(weight, kh, th), (d_ref, kd, td)])
+            np.testing.assert_allclose(weight, w_ref, rtol=1e-12, atol=1e-15)
+            v_ref, c_ref = shifted(base, name, curve, phase, [(w_ref, kh, th), (d_ref, kd, td)])
             np.testing.assert_allclose(value, v_ref, rtol=1e-12)
             np.testing.assert_allclose(curve_value, c_ref, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(deep[:3], [0.5, 0.0, 1.0], rtol=1e-12)
-    assert weight[2] == 1.0 and ((d_ref > 0) & (d_ref < 1) & (weight > 0)).any()  # both sets at once, partly
+    assert w_ref[2] == 1.0 and ((d_ref > 0) & (d_ref < 1) & (w_ref > 0)).any()  # both sets at once, partly
 
 
 @pytest.mark.parametrize("table, message", [
