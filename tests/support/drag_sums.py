@@ -9,13 +9,10 @@ import warp as wp
 from warpwalk.kernels.codes import SHAPE_CAPSULE
 from warpwalk.kernels.cylinder_drag import cylinder_drag_sums
 from warpwalk.kernels.drag import drag_sums_wrench
-from warpwalk.kernels.spatial import spvec
+from warpwalk.kernels.spatial import f64, spvec, vec3
 from warpwalk.kernels.sphere_drag import sphere_drag_sums
 
 wp.set_module_options({"enable_backward": False})
-
-f64 = wp.float64
-vec3 = wp.vec3d
 
 
 @wp.kernel
