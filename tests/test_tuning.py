@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
+from support.controller_files import default_without_liquid_sets
 from warpwalk import tuning
+from warpwalk.controller import PARAM_NAMES
 from warpwalk.errors import UserError
 
 
@@ -45,3 +47,87 @@ def test_evaluate_walks_every_scenario(model):
     x = np.stack([space["x0"], space["lower"]])
     out = tuning.evaluate(problem, [{}, {}], x)
     assert len(out) == 2 and out[0]["falls"] == 0.0 and out[0]["fitness"] < out[1]["fitness"]
+
+
+DEEP = {"scenarios": [[0.7, 1.0], [0.5, 0.9, 1200.0, 1.9]], "duration": 3.0, "window": 1.0, "value_set": "deep_liquid"}
+
+
+def test_deep_set_folded_walks_as_the_set(model):
+    """value_set: the deep set folded into the base and switched off walks as the set at full weight does
+    (1 m of water, 1.5 s: the same to rounding), and the tuned vector starts at the set's values."""
+    from warpwalk.controller_arrays import load_controller
+    from warpwalk.liquid import LiquidSchedule
+    from warpwalk.walk import CommandSchedule, run_walks
+
+    ctrl = load_controller(model)
+    folded = tuning.fold_deep_set(ctrl)
+    cfg = ctrl.config.deep_liquid
+    for curve, values in cfg.knots.items():
+        c = ctrl.curve_names.index(curve)
+        assert folded.knot_value[c, : len(values)] == pytest.approx(values)
+        assert ctrl.knot_value[c, 0] != pytest.approx(values[0])  # the set differs from the base
+    walk = dict(duration=1.5, fps=2.0, commands=CommandSchedule.make(speed=0.7), liquid=LiquidSchedule.make(level=1.0))
+    rows = dict(knot_values=folded.knot_value[None], params=folded.params[None])
+    own = run_walks(model, ctrl, **walk).frames["q"][-1, 0]
+    same = run_walks(model, folded, **walk, **rows).frames["q"][-1, 0]
+    twice = run_walks(model, ctrl, **walk, **rows).frames["q"][-1, 0]  # the set on top of its own values
+    assert np.abs(same - own).max() < 1e-9
+    assert np.abs(twice - own).max() > 1e-3
+    space = tuning.space(DEEP, {})
+    for curve in ("STANCE_Elbow.y", "SWING_Elbow.y"):
+        assert space["x0"][space["names"].index(f"{curve}[0]")] == pytest.approx(cfg.knots[curve][0])
+
+
+def test_deep_set_problem_checks(tmp_path):
+    with pytest.raises(UserError, match=r"problem.value_set: must be \"deep_liquid\", got 'heavy'"):
+        tuning.space({**DEEP, "value_set": "heavy"}, {})
+    with pytest.raises(UserError, match="every level must be at least 0.8 m .* got 0.5"):
+        tuning.space({**DEEP, "scenarios": [[0.7, 1.0], [0.7, 0.5]]}, {})
+    (tmp_path / "no_sets.toml").write_text(default_without_liquid_sets())
+    with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_liquid\] set"):
+        tuning.space({**DEEP, "controller": str(tmp_path / "no_sets.toml")}, {})
+
+
+def test_manual_swing_scenarios_add_their_falls(monkeypatch):
+    """manual_swing_scenarios: a second batch in the sweeps' swing mode (10 s from a 2 s warm-up) whose falls
+    add the fall term (100 (1 + time left / 10 s)) and count as falls; nothing else of theirs counts."""
+    calls = []
+
+    def fake_run_walks(model, ctrl, *, duration, commands, liquid, knot_values, params, **options):
+        calls.append(dict(duration=duration, speeds=[c.speed[0][1] for c in commands], **options))
+        n = len(commands)
+        manual = options.get("manual_swing", False)
+        fell = np.array([manual and i % 2 == 1 for i in range(n)])
+        m = dict(fell=fell, failed=np.zeros(n, bool), fall_time=np.where(fell, 4.0, -1.0), speed_error=np.full(n, 0.5 if manual else 0.0),
+                 max_stance_slip=np.full(n, 0.001), unstable_steps=np.zeros(n), delta=np.zeros(n))  # fmt: skip
+        return type("R", (), {"metrics": m})()
+
+    monkeypatch.setattr(tuning, "run_walks", fake_run_walks)
+    problem = {"scenarios": [[0.5, 0.0]], "duration": 3.0, "window": 1.0, "manual_swing_scenarios": [[0.3, 1.0], [0.7, 1.0]]}
+    x = np.repeat(tuning.space(problem, {})["x0"][None], 2, 0)
+    out = tuning.evaluate(problem, [{}, {}], x)
+    assert [c["duration"] for c in calls] == [3.0, 10.0]
+    assert calls[0].get("manual_swing") is None and calls[1]["manual_swing"] is True and calls[1]["warmup"] == 2.0
+    assert calls[1]["speeds"] == [0.3, 0.7, 0.3, 0.7]
+    assert [r["fitness"] for r in out] == pytest.approx([100.0 * (1.0 + 6.0 / 10.0)] * 2)
+    assert [r["falls"] for r in out] == [1.0, 1.0]
+
+
+def test_shipped_tuning_sweeps_check():
+    """Every configs/sweeps/tune_*.toml passes the objective's checks; tune_deep.toml tunes the deep set from its values."""
+    from pathlib import Path
+
+    from warpwalk.sweep.schema import load_sweep
+
+    files = sorted((Path(__file__).parents[1] / "configs" / "sweeps").glob("tune_*.toml"))
+    assert {f.stem for f in files} >= {"tune_default", "tune_heavy", "tune_deep"}
+    for f in files:
+        problem = load_sweep(f).problem
+        space = tuning.space(problem, {})
+        _, ctrl, _ = tuning.tuned_controller(problem)
+        knots, params = ctrl.decode([], np.zeros((1, 0)))
+        start = [params[0, PARAM_NAMES.index(n)] if n in PARAM_NAMES
+                 else knots[0, ctrl.curve_names.index(n.split("[")[0]), int(n[:-1].split("[")[1])] for n in space["names"]]  # fmt: skip
+        assert space["x0"] == pytest.approx(start), f.name  # the controller's own values, inside the bounds
+    deep = tuning.space(load_sweep(files[[f.stem for f in files].index("tune_deep")]).problem, {})
+    assert deep["names"][-2:] == ["STANCE_Elbow.y[0]", "SWING_Elbow.y[0]"]

@@ -15,9 +15,20 @@ from a standing start). Minimized, summed over scenarios:
 
 Run with ``warpwalk optimize --sweep configs/sweeps/tune_default.toml --out DIR``;
 copy the best values into the controller file.
+
+``problem["manual_swing_scenarios"]`` (optional, the same form): walks in the sweeps' swing mode
+(``manual_swing``, 10 s from a 2 s warm-up, as objective.py walks them), which add only the fall
+term: a default that sweeps start from must not fall in their mode.
+
+``problem["value_set"] = "deep_liquid"`` tunes the deep-liquid set instead of the base values:
+the vector is the set's values (the base's where the set is silent, plus the arms' curves it
+drives), walked with the set's weight at 1 (every scenario at or above its full-weight level);
+copy the values that differ from the base into ``[deep_liquid]``.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -27,7 +38,8 @@ from .liquid import LiquidSchedule
 from .objective import check_problem_keys, problem_controller
 from .walk import CommandSchedule, run_walks
 
-PROBLEM_KEYS = ("controller", "duration", "window", "scenarios", "speed_error_cap")  # the [problem] keys read here
+# the [problem] keys read here
+PROBLEM_KEYS = ("controller", "duration", "window", "scenarios", "speed_error_cap", "manual_swing_scenarios", "value_set")
 # (parameter, lower, upper)
 TUNED_PARAMS = (
     ("step_time", 0.45, 0.75),
@@ -58,30 +70,73 @@ TUNED_CURVES = (
     ("STANCE_Ankle.x", -0.5, 0.5),
     ("swing.height", 0.055, 0.3),
 )
+DEEP_CURVES = (("STANCE_Elbow.y", -0.5, 2.6), ("SWING_Elbow.y", -2.6, 0.5))  # the deep set's arms, besides TUNED_CURVES
+MANUAL_SWING_WALK = (10.0, 2.0)  # duration, warm-up [s] of the manual-swing scenarios (objective.py's walks)
 
 
-def _layout(ctrl):
+def _layout(ctrl, curves=TUNED_CURVES):
     """Names, defaults and bounds of the tuned vector."""
     names, x0, lo, hi = [], [], [], []
     for name, a, b in TUNED_PARAMS:
         names.append(name), x0.append(ctrl.params[PARAM_NAMES.index(name)]), lo.append(a), hi.append(b)
-    for curve, a, b in TUNED_CURVES:
+    for curve, a, b in curves:
         c = ctrl.curve_names.index(curve)
         for j in range(ctrl.knot_count[c]):
             names.append(f"{curve}[{j}]"), x0.append(ctrl.knot_value[c, j]), lo.append(a), hi.append(b)
     return names, np.clip(np.array(x0), lo, hi), np.array(lo), np.array(hi)
 
 
-def space(problem: dict, cell: dict) -> dict:
-    """The tuned vector: controller scalars and trajectory knots, from the controller file's values."""
+def fold_deep_set(ctrl):
+    """``ctrl`` with its deep-liquid set at full weight folded into the base values and the set off: walks
+    at or above the set's full-weight level are the same (to rounding) and per-candidate values are set values."""
+    a = ctrl.arrays
+    knots = ctrl.knot_value + a.deep_knot_value.numpy()[0]
+    params = ctrl.params + a.deep_params.numpy()
+    arrays = ctrl.candidates()
+    arrays.deep_level_low = arrays.deep_level_high = 0.0
+    return dataclasses.replace(ctrl, arrays=arrays, knot_value=knots, params=params)
+
+
+def tuned_controller(problem: dict):
+    """(model, controller, curves) that ``problem`` tunes: the file's controller, or (``value_set``) its deep set folded."""
     check_problem_keys(problem, PROBLEM_KEYS)
     speed_error_cap(problem)
-    _, ctrl = problem_controller(problem)
-    names, x0, lo, hi = _layout(ctrl)
+    model, ctrl = problem_controller(problem)
+    value_set = problem.get("value_set")
+    if value_set is None:
+        return model, ctrl, TUNED_CURVES
+    if value_set != "deep_liquid":
+        raise UserError(f"problem.value_set: must be \"deep_liquid\", got {value_set!r}")
+    full = ctrl.arrays.deep_level_high
+    if full <= ctrl.arrays.deep_level_low:
+        raise UserError("problem.value_set: the controller has no [deep_liquid] set")
+    shallow = [s for s in _scenarios(problem) if s[1] < full]
+    if shallow:
+        raise UserError(f"problem.scenarios: with value_set, every level must be at least {full:g} m "
+                        f"(the deep set's full weight), got {shallow[0][1]:g}")  # fmt: skip
+    return model, fold_deep_set(ctrl), TUNED_CURVES + DEEP_CURVES
+
+
+def _scenarios(problem: dict, key: str = "scenarios") -> list[tuple[float, float, float, float]]:
+    """problem[key] as (speed, level, density, viscosity ratio) rows (water where density and viscosity are left out)."""
+    return [(*map(float, s), 1000.0, 1.0)[:4] for s in problem.get(key, ())]
+
+
+def space(problem: dict, cell: dict) -> dict:
+    """The tuned vector: controller scalars and trajectory knots, from the controller file's values."""
+    _, ctrl, curves = tuned_controller(problem)
+    names, x0, lo, hi = _layout(ctrl, curves)
     return {"names": names, "x0": x0, "lower": lo, "upper": hi, "sigma0": 0.1}
 
 
 SPEED_ERROR_CAP = 20.0  # default of problem["speed_error_cap"]: the speed term's largest value per scenario
+
+
+def fall_term(m: dict, duration: float) -> np.ndarray:
+    """100 fell (1 + time left / duration) per walk of metrics ``m`` (a failed, non-finite walk: 200)."""
+    failed = np.asarray(m["failed"], bool)
+    left = np.where(failed, duration, np.where(m["fell"], duration - m["fall_time"], 0.0)) / duration
+    return 100.0 * (np.asarray(m["fell"], bool) | failed) * (1.0 + left)
 
 
 def robustness_fitness(m: dict, duration: float, speed_cap: float = SPEED_ERROR_CAP) -> np.ndarray:
@@ -89,12 +144,10 @@ def robustness_fitness(m: dict, duration: float, speed_cap: float = SPEED_ERROR_
     speed term of a walk that falls is ``speed_cap``."""
     failed = np.asarray(m["failed"], bool)
     down = np.asarray(m["fell"], bool) | failed
-    left = np.where(failed, duration, np.where(m["fell"], duration - m["fall_time"], 0.0)) / duration
-    fell = 100.0 * down * (1.0 + left)
     speed = np.where(down, speed_cap, np.minimum(m["speed_error"] / 0.01, speed_cap))
     slip = np.where(failed, 20.0, np.minimum(np.maximum(0.0, m["max_stance_slip"] - 0.003) / 0.001, 20.0))
     delta = np.where(failed, 2.0, 2.0 * np.abs(m["delta"]) / 0.09)
-    return (fell + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
+    return (fall_term(m, duration) + speed + slip + np.minimum(m["unstable_steps"], 20) + delta).sum(1)
 
 
 def speed_error_cap(problem: dict) -> float:
@@ -105,23 +158,32 @@ def speed_error_cap(problem: dict) -> float:
     return float(cap)
 
 
-def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
-    """Robustness fitness (module docstring) of each row over problem["scenarios"]."""
-    model, ctrl = problem_controller(problem)
-    scenarios = [(*map(float, s), 1000.0, 1.0)[:4] for s in problem["scenarios"]]
-    s = len(scenarios)
-    knots, params = ctrl.decode(_layout(ctrl)[0], X)
-    duration = float(problem["duration"])
+def _walk_scenarios(model, ctrl, scenarios, knots, params, duration: float, **options) -> dict:
+    """Metrics (candidates, scenarios) of every candidate row of ``knots``, ``params`` walking every scenario."""
+    s, n = len(scenarios), len(knots)
     res = run_walks(
-        model, ctrl, duration=duration, window=float(problem["window"]),
-        commands=[CommandSchedule.make(speed=v) for v, *_ in scenarios] * len(X),
-        liquid=[LiquidSchedule.make(level=h, density=rho, viscosity=mu) for _, h, rho, mu in scenarios] * len(X),
-        knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0),
+        model, ctrl, duration=duration, commands=[CommandSchedule.make(speed=v) for v, *_ in scenarios] * n,
+        liquid=[LiquidSchedule.make(level=h, density=rho, viscosity=mu) for _, h, rho, mu in scenarios] * n,
+        knot_values=np.repeat(knots, s, 0), params=np.repeat(params, s, 0), **options,
     )  # fmt: skip
-    m = {k: v.reshape(len(X), s) for k, v in res.metrics.items() if np.ndim(v) == 1}
+    return {k: v.reshape(n, s) for k, v in res.metrics.items() if np.ndim(v) == 1}
+
+
+def evaluate(problem: dict, cells: list[dict], X: np.ndarray) -> list[dict]:
+    """Robustness fitness (module docstring) of each row over problem["scenarios"] (and the manual-swing ones)."""
+    model, ctrl, curves = tuned_controller(problem)
+    knots, params = ctrl.decode(_layout(ctrl, curves)[0], X)
+    duration = float(problem["duration"])
+    m = _walk_scenarios(model, ctrl, _scenarios(problem), knots, params, duration, window=float(problem["window"]))
     fitness = robustness_fitness(m, duration, speed_error_cap(problem))
+    falls = m["fell"].sum(1)
+    manual = _scenarios(problem, "manual_swing_scenarios")
+    if manual:
+        length, warmup = MANUAL_SWING_WALK
+        ms = _walk_scenarios(model, ctrl, manual, knots, params, length, warmup=warmup, manual_swing=True)
+        fitness, falls = fitness + fall_term(ms, length).sum(1), falls + ms["fell"].sum(1)
     return [
-        {"fitness": float(f), "falls": float(m["fell"][i].sum()), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
+        {"fitness": float(f), "falls": float(falls[i]), "max_slip_mm": float(1000 * m["max_stance_slip"][i].max()),
          "max_speed_error": float(m["speed_error"][i].max())}  # fmt: skip
         for i, f in enumerate(fitness)
     ]
