@@ -131,3 +131,21 @@ def test_shipped_tuning_sweeps_check():
         assert space["x0"] == pytest.approx(start), f.name  # the controller's own values, inside the bounds
     deep = tuning.space(load_sweep(files[[f.stem for f in files].index("tune_deep")]).problem, {})
     assert deep["names"][-2:] == ["STANCE_Elbow.y[0]", "SWING_Elbow.y[0]"]
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"scenarios": []}, r"problem.scenarios: needs at least one \[speed, level\] row"),
+    ({"scenarios": [[0.5]]}, r"problem.scenarios\[0\]: must be \[speed, level\] or \[speed, level, density, viscosity\] numbers, got \[0.5\]"),
+    ({"scenarios": [[0.5, 0.0], [0.5, 0.5, 1000.0]]}, r"problem.scenarios\[1\]: must be"),
+    ({"scenarios": [[0.5, "deep"]]}, r"problem.scenarios\[0\]: must be"),
+    ({"scenarios": [[0.5, 9.0]]}, r"problem.scenarios\[0\]: 9 m is outside 0 to 5 m"),
+    ({"manual_swing_scenarios": [[0.5, 1.0, 2e4, 1.0]]}, r"problem.manual_swing_scenarios\[0\]: 20000 kg/m\^3 is outside"),
+    ({"manual_swing_scenarios": {"speed": 0.5}}, r"problem.manual_swing_scenarios: must be a list"),
+    ({"duration": 0}, r"problem.duration: must be a positive number of seconds, got 0"),
+    ({"window": "8"}, r"problem.window: must be a positive number of seconds, got '8'"),
+    ({"window": 4.0}, r"problem.window: must be at most problem.duration \(3 s\), got 4"),
+])  # fmt: skip
+def test_problem_checks(change, message):
+    """Bad scenarios, durations and windows are one-line errors from space(), before any walk."""
+    with pytest.raises(UserError, match=message):
+        tuning.space({"scenarios": [[0.5, 0.0]], "duration": 3.0, "window": 1.0, **change}, {})

@@ -32,6 +32,7 @@ import dataclasses
 
 import numpy as np
 
+from . import ranges
 from .controller import PARAM_NAMES
 from .errors import UserError
 from .liquid import LiquidSchedule
@@ -101,6 +102,15 @@ def tuned_controller(problem: dict):
     """(model, controller, curves) that ``problem`` tunes: the file's controller, or (``value_set``) its deep set folded."""
     check_problem_keys(problem, PROBLEM_KEYS)
     speed_error_cap(problem)
+    if not _scenarios(problem):
+        raise UserError("problem.scenarios: needs at least one [speed, level] row")
+    _scenarios(problem, "manual_swing_scenarios")
+    for key in ("duration", "window"):
+        v = problem.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < float("inf"):
+            raise UserError(f"problem.{key}: must be a positive number of seconds, got {v!r}")
+    if problem["window"] > problem["duration"]:
+        raise UserError(f"problem.window: must be at most problem.duration ({problem['duration']:g} s), got {problem['window']:g}")
     model, ctrl = problem_controller(problem)
     value_set = problem.get("value_set")
     if value_set is None:
@@ -117,9 +127,21 @@ def tuned_controller(problem: dict):
     return model, fold_deep_set(ctrl), TUNED_CURVES + DEEP_CURVES
 
 
+SCENARIO_RANGES = (ranges.SPEED, ranges.LEVEL, ranges.DENSITY, ranges.VISCOSITY)
+
+
 def _scenarios(problem: dict, key: str = "scenarios") -> list[tuple[float, float, float, float]]:
-    """problem[key] as (speed, level, density, viscosity ratio) rows (water where density and viscosity are left out)."""
-    return [(*map(float, s), 1000.0, 1.0)[:4] for s in problem.get(key, ())]
+    """problem[key] as (speed, level, density, viscosity ratio) rows (water where density and viscosity are
+    left out); a row of another length, or a value that is not a number in its range, is a UserError."""
+    rows = problem.get(key, [])
+    if not isinstance(rows, list):
+        raise UserError(f"problem.{key}: must be a list of [speed, level] or [speed, level, density, viscosity] rows")
+    out = []
+    for i, row in enumerate(rows):
+        if not isinstance(row, list) or len(row) not in (2, 4) or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in row):
+            raise UserError(f"problem.{key}[{i}]: must be [speed, level] or [speed, level, density, viscosity] numbers, got {row!r}")
+        out.append(tuple(ranges.check(f"problem.{key}[{i}]", float(v), r) for v, r in zip((*row, 1000.0, 1.0)[:4], SCENARIO_RANGES)))
+    return out
 
 
 def space(problem: dict, cell: dict) -> dict:
