@@ -83,6 +83,8 @@ def test_deep_set_problem_checks(tmp_path):
         tuning.space({**DEEP, "value_set": "heavy"}, {})
     with pytest.raises(UserError, match="every level must be at least 0.8 m .* got 0.5"):
         tuning.space({**DEEP, "scenarios": [[0.7, 1.0], [0.7, 0.5]]}, {})
+    with pytest.raises(UserError, match=r"problem.manual_swing_scenarios: with value_set, every level must be at least 0.8 m .* got 0.6"):
+        tuning.space({**DEEP, "manual_swing_scenarios": [[0.7, 1.0], [0.7, 0.6]]}, {})
     (tmp_path / "no_sets.toml").write_text(default_without_liquid_sets())
     with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_liquid\] set"):
         tuning.space({**DEEP, "controller": str(tmp_path / "no_sets.toml")}, {})

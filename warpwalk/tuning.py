@@ -120,10 +120,11 @@ def tuned_controller(problem: dict):
     full = ctrl.arrays.deep_level_high
     if full <= ctrl.arrays.deep_level_low:
         raise UserError("problem.value_set: the controller has no [deep_liquid] set")
-    shallow = [s for s in _scenarios(problem) if s[1] < full]
-    if shallow:
-        raise UserError(f"problem.scenarios: with value_set, every level must be at least {full:g} m "
-                        f"(the deep set's full weight), got {shallow[0][1]:g}")  # fmt: skip
+    for key in ("scenarios", "manual_swing_scenarios"):
+        shallow = [s for s in _scenarios(problem, key) if s[1] < full]
+        if shallow:
+            raise UserError(f"problem.{key}: with value_set, every level must be at least {full:g} m "
+                            f"(the deep set's full weight), got {shallow[0][1]:g}")  # fmt: skip
     return model, fold_deep_set(ctrl), TUNED_CURVES + DEEP_CURVES
 
 
