@@ -13,7 +13,7 @@ import pytest
 
 from warpwalk import load_controller
 from warpwalk.envelope import (OUT_OF_REACH, SWITCH_RAMP, Cell, beyond_gait, envelope_grid, envelope_walks, friction_demand,
-                               friction_use, gait_friction_demand, meets_target, out_of_reach, run_envelope)  # fmt: skip
+                               friction_use, gait_friction_demand, meets_target, out_of_reach, placement_spent, run_envelope)  # fmt: skip
 from warpwalk.commands import cli
 from warpwalk.commands.envelope import format_envelope, parse_liquids
 from warpwalk.envelope_plot import plot_envelope
@@ -115,6 +115,7 @@ def test_cells_are_the_walks_of_their_grid_points(model):
         assert c.friction_demand == friction_demand(model, [points[i]])[0]
         use = friction_use(m["mean_drag_force"][i], m["mean_ground_force"][i], float(model.contact_mu.numpy().min()))
         assert c.friction_use == use and c.gait_friction_demand == gait_friction_demand(use, c.speed, c.mean_speed)
+        assert c.ipm_offset == m["delta"][i] and c.ipm_offset_at_bound == (abs(m["delta"][i]) >= ctrl.config.learning.delta_max - 1e-3)
         assert c.meets_target == meets_target(**dataclasses.asdict(c))
     assert {c.friction_use for c in cells if c.level == 0.0} == {0.0}  # land: no drag
     assert all(c.friction_use > 0 for c in cells if c.level > 0.0)
@@ -218,7 +219,7 @@ def test_target_on_hand_made_records(record, meets):
     assert meets_target(**record) is meets
 
 
-def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, friction=0.1, use=0.2, **kw) -> Cell:
+def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=False, friction=0.1, use=0.2, delta=-0.1, **kw) -> Cell:
     density, viscosity = {"water": (1000.0, 1.0), "1100:4": (1100.0, 4.0)}[liquid]
     measured = dict(speed=speed, level=level, liquid=liquid, density=density, viscosity=viscosity,
                     switch_at=None, fell=fell, fall_time=3.25 if fell else None, failed=False,
@@ -227,14 +228,14 @@ def cell(liquid="water", speed=0.5, level=0.5, error=0.004, slip=0.003, fell=Fal
                     saturated_fraction=0.3 if fell else 0.01, friction_demand=friction,
                     friction_use=math.nan if fell else use,
                     gait_friction_demand=gait_friction_demand(math.nan if fell else use, speed, speed * (1 - error)),
-                    **kw)  # fmt: skip
+                    ipm_offset=delta, ipm_offset_at_bound=abs(delta) >= 0.25 - 1e-3, **kw)  # fmt: skip
     return Cell(**measured, meets_target=meets_target(**measured))
 
 
 HAND_MADE = [cell("water", 0.3, 0.0, error=0.002), cell("water", 0.3, 0.5, error=0.03, use=0.95),  # beyond the gait
              cell("water", 0.7, 0.0, slip=0.007), cell("water", 0.7, 0.5),
              cell("1100:4", 0.3, 0.0), cell("1100:4", 0.3, 0.5, error=0.015),
-             cell("1100:4", 0.7, 0.0), cell("1100:4", 0.7, 0.5, fell=True, friction=1.3)]  # fmt: skip
+             cell("1100:4", 0.7, 0.0, error=0.05, delta=-0.2498), cell("1100:4", 0.7, 0.5, fell=True, friction=1.3, delta=-0.25)]  # fmt: skip
 
 
 def test_friction_demand_is_the_standing_drag_at_speed_over_the_friction_of_the_feet(model):
@@ -272,22 +273,26 @@ def test_record_json_is_strict():
 
 
 def test_table_has_a_matrix_per_liquid_and_the_count():
-    report = dict(duration=60.0, switch_at=None, controller="default", window=20.0, cells_meeting_target=5,
-                  cell_count=8, falls=1, cells_out_of_reach=1, cells_beyond_gait=1)  # fmt: skip
+    report = dict(duration=60.0, switch_at=None, controller="default", window=20.0, cells_meeting_target=4,
+                  cell_count=8, falls=1, cells_out_of_reach=1, cells_beyond_gait=1, cells_placement_spent=1)  # fmt: skip
     text = format_envelope(report, HAND_MADE)
     lines = text.splitlines()
-    assert lines[-1] == "5/8 cells meet the target, 1 falls, 1 out of reach, 1 more beyond the gait"
+    assert lines[-1] == ("4/8 cells meet the target, 1 falls, 1 out of reach, 1 more beyond the gait, 1 more with the "
+                         "foot placement spent")  # fmt: skip
+    # slow with the IPM offset at its bound, and neither out of reach nor beyond the gait; the fall at the bound is not
+    assert [(c.liquid, c.speed, c.level) for c in placement_spent(HAND_MADE)] == [("1100:4", 0.7, 0.0)]
+    assert lines.count("foot placement spent (slow with the IPM offset at its bound): 0.7 m/s at 0 m (-0.250 m)") == 1
     assert [c.friction_demand >= OUT_OF_REACH for c in out_of_reach(HAND_MADE)] == [True]
     assert lines.count("out of reach (the drag needs more friction than the feet have, demand >= 1): "
                        "0.7 m/s at 0.5 m (1.30)") == 1  # fmt: skip
     assert [(c.liquid, c.speed, c.level) for c in beyond_gait(HAND_MADE)] == [("water", 0.3, 0.5)]
     assert lines.count("beyond the gait (its drag at the desired speed needs more friction than the feet have, "
                        "demand >= 1): 0.3 m/s at 0.5 m (1.01)") == 1  # fmt: skip
-    assert sum(c.meets_target for c in HAND_MADE) == 5
+    assert sum(c.meets_target for c in HAND_MADE) == 4
     row = next(i for i, x in enumerate(lines) if x.startswith("1100:4: density 1100 kg/m^3, viscosity ratio 4"))
     assert lines[row + 1].split() == ["speed", "\\", "level", "0", "m", "0.5", "m"]
     assert lines[row + 2].split() == ["0.3", "m/s", "0.40", "(3.0)", "1.50", "(3.0)"]
-    assert lines[row + 3].split() == ["0.7", "m/s", "0.40", "(3.0)", "FELL", "3.2", "s"]
+    assert lines[row + 3].split() == ["0.7", "m/s", "5.00", "(3.0)", "*", "FELL", "3.2", "s"]
     water = lines.index("water: density 1000 kg/m^3, viscosity ratio 1")
     assert lines[water + 2].split() == ["0.3", "m/s", "0.20", "(3.0)", "3.00", "(3.0)", "*"]
     assert lines[water + 3].split() == ["0.7", "m/s", "0.40", "(7.0)", "*", "0.40", "(3.0)"]

@@ -62,6 +62,8 @@ class Cell:
     saturated_fraction: float  # fraction of that time some actuator torque asked for exceeds its limit
     friction_use: float  # over the window: the drag against the motion / (mu x the ground's normal force), means
     gait_friction_demand: float  # gait_friction_demand(): >= 1 is beyond the walk's gait at the desired speed
+    ipm_offset: float  # the IPM offset Delta at the walk's end [m] (SPEC 6.10: negative steps shorter to speed up)
+    ipm_offset_at_bound: bool  # |ipm_offset| within IPM_BOUND_TOLERANCE of the controller's learning.delta_max
     meets_target: bool
     drag_model: str = "seed"  # the liquid's (kernels/liquid.py)
 
@@ -111,6 +113,7 @@ def friction_demand(model: Model, grid) -> np.ndarray:
 
 
 OUT_OF_REACH = 1.0  # friction_demand from which a cell cannot be walked at steady state
+IPM_BOUND_TOLERANCE = 1e-3  # m: an IPM offset this close to its bound is at it (its foot-placement lever spent)
 
 
 def friction_use(mean_drag_force: float, mean_ground_force: float, mu: float) -> float:
@@ -171,6 +174,7 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
     m = res.metrics
     friction = friction_demand(model, grid)
     mu = float(model.contact_mu.numpy().min())
+    bound = controller.config.learning.delta_max
     cells = []
     for i, (v, h, liq) in enumerate(grid):
         use = friction_use(float(m["mean_drag_force"][i]), float(m["mean_ground_force"][i]), mu)
@@ -182,6 +186,7 @@ def run_envelope(model: Model, controller: Controller, *, speeds, levels, liquid
             unstable_steps=int(m["unstable_steps"][i]), torque_demand=float(m["mean_torque_demand"][i]),
             saturated_fraction=float(m["saturated_fraction"][i]), friction_demand=float(friction[i]),
             friction_use=use, gait_friction_demand=gait_friction_demand(use, v, float(m["mean_speed"][i])),
+            ipm_offset=float(m["delta"][i]), ipm_offset_at_bound=bool(abs(m["delta"][i]) >= bound - IPM_BOUND_TOLERANCE),
             drag_model=liq.drag_model,
         )  # fmt: skip
         cells.append(Cell(**measured, meets_target=meets_target(**measured)))
@@ -196,6 +201,13 @@ def count_outcomes(cells: list[Cell]) -> tuple[int, int]:
 def out_of_reach(cells: list[Cell]) -> list[Cell]:
     """The cells whose friction demand says no controller can walk them (``friction_demand``)."""
     return [c for c in cells if c.friction_demand >= OUT_OF_REACH]
+
+
+def placement_spent(cells: list[Cell]) -> list[Cell]:
+    """The cells of ``cells`` that miss the target standing, are neither out of reach nor beyond the gait, and end
+    with the IPM offset at its bound: the foot placement's speed lever is spent there."""
+    return [c for c in cells if not (c.meets_target or c.fell or c.failed) and c.friction_demand < OUT_OF_REACH
+            and not is_beyond_gait(c) and c.ipm_offset_at_bound]  # fmt: skip
 
 
 def is_beyond_gait(c: Cell) -> bool:

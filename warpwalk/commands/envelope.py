@@ -8,7 +8,7 @@ import time
 
 from .. import __version__, limits, ranges
 from ..envelope import (DEFAULT_DURATION, DEFAULT_WINDOW, OUT_OF_REACH, START_LIQUID, SWITCH_RAMP, Cell, beyond_gait,
-                       count_outcomes, matrices, out_of_reach, run_envelope, target_json)  # fmt: skip
+                       count_outcomes, matrices, out_of_reach, placement_spent, run_envelope, target_json)  # fmt: skip
 from ..errors import UserError
 from ..liquid import LiquidPreset, load_liquid
 from ..model import load_character
@@ -121,6 +121,7 @@ def run_envelope_command(args) -> tuple[dict, list[Cell]]:
         "cells_out_of_reach": len(out_of_reach(cells)),
         "out_of_reach_friction_demand": OUT_OF_REACH,
         "cells_beyond_gait": len(beyond_gait(cells)),
+        "cells_placement_spent": len(placement_spent(cells)),
         "cell_count": len(cells),
         "wall_seconds": wall,
         "warpwalk_version": __version__,
@@ -169,9 +170,13 @@ def format_envelope(report: dict, cells: list[Cell]) -> str:
         if gait:
             lines.append("beyond the gait (its drag at the desired speed needs more friction than the feet have, "
                          f"demand >= 1): {', '.join(gait)}")  # fmt: skip
+        spent = [f"{c.speed:g} m/s at {c.level:g} m ({c.ipm_offset:+.3f} m)" for c in placement_spent(grid.ravel())]
+        if spent:
+            lines.append(f"foot placement spent (slow with the IPM offset at its bound): {', '.join(spent)}")
     lines += ["", f"{report['cells_meeting_target']}/{report['cell_count']} cells meet the target, "
               f"{report['falls']} falls, {report['cells_out_of_reach']} out of reach, "
-              f"{report['cells_beyond_gait']} more beyond the gait"]  # fmt: skip
+              f"{report['cells_beyond_gait']} more beyond the gait, {report['cells_placement_spent']} more with the "
+              "foot placement spent"]  # fmt: skip
     if "plot" in report:
         lines.append(f"wrote {report['plot']}")
     return "\n".join(lines)
