@@ -1,12 +1,18 @@
 """The robustness-tuning objective that chose the default controller's constants (warpwalk/tuning.py)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from support.controller_files import default_without_liquid_sets
 from warpwalk import tuning
 from warpwalk.controller import PARAM_NAMES
+from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
+from warpwalk.liquid import LiquidSchedule
+from warpwalk.sweep.schema import load_sweep
+from warpwalk.walk import CommandSchedule, run_walks
 
 
 def walks(**kw):
@@ -55,10 +61,6 @@ DEEP = {"scenarios": [[0.7, 1.0], [0.5, 0.9, 1200.0, 1.9]], "duration": 3.0, "wi
 def test_deep_set_folded_walks_as_the_set(model):
     """value_set: the deep set folded into the base and switched off walks as the set at full weight does
     (1 m of water, 1.5 s: the same to rounding), and the tuned vector starts at the set's values."""
-    from warpwalk.controller_arrays import load_controller
-    from warpwalk.liquid import LiquidSchedule
-    from warpwalk.walk import CommandSchedule, run_walks
-
     ctrl = load_controller(model)
     folded = tuning.fold_deep_set(ctrl)
     cfg = ctrl.config.deep_liquid
@@ -117,10 +119,6 @@ def test_manual_swing_scenarios_add_their_falls(monkeypatch):
 
 def test_shipped_tuning_sweeps_check():
     """Every configs/sweeps/tune_*.toml passes the objective's checks; tune_deep.toml tunes the deep set from its values."""
-    from pathlib import Path
-
-    from warpwalk.sweep.schema import load_sweep
-
     files = sorted((Path(__file__).parents[1] / "configs" / "sweeps").glob("tune_*.toml"))
     assert {f.stem for f in files} >= {"tune_default", "tune_heavy", "tune_deep"}
     for f in files:

@@ -204,8 +204,8 @@ def out_of_reach(cells: list[Cell]) -> list[Cell]:
 
 
 def placement_spent(cells: list[Cell]) -> list[Cell]:
-    """The cells of ``cells`` that miss the target standing, are neither out of reach nor beyond the gait, and end
-    with the IPM offset at its bound: the foot placement's speed lever is spent there."""
+    """The cells of ``cells`` that miss the target without falling, are neither out of reach nor beyond the gait,
+    and end with the IPM offset at its bound: the foot placement's speed lever is spent there."""
     return [c for c in cells if not (c.meets_target or c.fell or c.failed) and c.friction_demand < OUT_OF_REACH
             and not is_beyond_gait(c) and c.ipm_offset_at_bound]  # fmt: skip
 
