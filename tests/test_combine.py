@@ -5,7 +5,6 @@ the shipped combined controller's walks."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -310,12 +309,10 @@ def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
 
 def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
     """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study on
-    the shipped default (docs/paper_study/sweeps), but for the default's deep-liquid set: the study ran before
-    it (2026-12-24) and its manual-swing sets do not walk with it (docs/paper_study.md), so the shipped file
-    is the study's own, without the set, until the study is rerun."""
+    the shipped default (docs/paper_study/sweeps), the default's deep-liquid set included."""
     study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
     out = tmp_path / "combined.toml"
     combine([study / "paper", study / "paper_deep"], out)
     written, shipped = load_controller_config(out), load_controller_config(PAPER_COMBINED)
-    assert written.deep_liquid == load_controller_config().deep_liquid and shipped.deep_liquid is None
-    assert dataclasses.replace(written, deep_liquid=None) == shipped
+    assert shipped.deep_liquid is not None and shipped.deep_liquid == load_controller_config().deep_liquid
+    assert written == shipped

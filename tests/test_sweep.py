@@ -4,6 +4,7 @@ resume after kill -9, interrupted checkpoint writes, refused checkpoints."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -73,14 +74,16 @@ def test_shipped_sweeps_load():
     assert len(cells) == 20 and at == {((2.0, 8.0, 1.0), 0.7), ((3.0, 6.0, 1.0), 0.7), ((4.0, 5.0, 1.0), 0.7),
                                        ((3.0, 6.0, 1.0), 0.3)}  # fmt: skip
     assert {c["level"] for c in cells} == {0.0, 0.25, 0.5, 0.75, 1.0}
-    # the study's supplements: paper.toml's budget and normalization; 20 s walks at 0.75 and 1 m
+    # the study's supplements: paper.toml's budget and normalization (paper_deep's initial step halved, its
+    # header says why); 20 s walks at 0.75 and 1 m
     paper = load_sweep(SWEEPS / "paper.toml")
     norms = {k: v for k, v in paper.problem.items() if k.startswith("norm_")}
     for name, duration, levels in (("paper_deep.toml", 20.0, {0.75, 1.0}), ("paper_criteria.toml", 10.0, {0.25, 0.5}),
                                    ("paper_criteria_deep.toml", 20.0, {0.75}), ("paper_prose_weights.toml", 10.0, {0.25, 0.5}),
                                    ("paper_mid.toml", 20.0, {0.0, 0.25, 0.5, 0.75, 1.0})):
         sweep = load_sweep(SWEEPS / name)
-        assert sweep.cma == paper.cma and {k: sweep.problem[k] for k in norms} == norms, name
+        cma = dataclasses.replace(paper.cma, sigma0=paper.cma.sigma0 / 2) if name == "paper_deep.toml" else paper.cma
+        assert sweep.cma == cma and {k: sweep.problem[k] for k in norms} == norms, name
         assert sweep.problem["duration"] == duration and {c["level"] for c in expand_grid(sweep)} == levels, name
     # the 0.5 m/s row of the combined controller: f(3,6,1) only
     assert {(tuple(c["weights"]), c["speed"]) for c in expand_grid(load_sweep(SWEEPS / "paper_mid.toml"))} == {((3.0, 6.0, 1.0), 0.5)}
