@@ -288,7 +288,7 @@ def test_check_cells_walk_as_run_walks_and_cover_the_grid_and_between(model):
 
 
 PAPER_COMBINED = Path(__file__).resolve().parents[1] / "configs" / "controller" / "paper_combined.toml"
-# cells of its check (speed [m/s], level [m]): keys of its grid, between them, and the three the seed's rules missed
+# cells of its check (speed [m/s], level [m]): keys of its grid, between them, and three the 2026-12-24 run's seed rules missed
 PAPER_WALKS = ((0.3, 0.0), (0.7, 0.75), (0.7, 1.0), (0.5, 0.5), (0.4, 0.6), (0.6, 0.35), (0.3, 0.5), (0.3, 1.0), (0.5, 0.25))
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from warpwalk import load_controller
-from warpwalk.envelope import (OUT_OF_REACH, SWITCH_RAMP, Cell, beyond_gait, envelope_grid, envelope_walks, friction_demand,
+from warpwalk.envelope import (IPM_BOUND_TOLERANCE, OUT_OF_REACH, SWITCH_RAMP, Cell, beyond_gait, envelope_grid, envelope_walks, friction_demand,
                                friction_use, gait_friction_demand, meets_target, out_of_reach, placement_spent, run_envelope)  # fmt: skip
 from warpwalk.commands import cli
 from warpwalk.commands.envelope import format_envelope, parse_liquids
@@ -115,7 +115,7 @@ def test_cells_are_the_walks_of_their_grid_points(model):
         assert c.friction_demand == friction_demand(model, [points[i]])[0]
         use = friction_use(m["mean_drag_force"][i], m["mean_ground_force"][i], float(model.contact_mu.numpy().min()))
         assert c.friction_use == use and c.gait_friction_demand == gait_friction_demand(use, c.speed, c.mean_speed)
-        assert c.ipm_offset == m["delta"][i] and c.ipm_offset_at_bound == (abs(m["delta"][i]) >= ctrl.config.learning.delta_max - 1e-3)
+        assert c.ipm_offset == m["delta"][i] and c.ipm_offset_at_bound == (abs(m["delta"][i]) >= ctrl.config.learning.delta_max - IPM_BOUND_TOLERANCE)
         assert c.meets_target == meets_target(**dataclasses.asdict(c))
     assert {c.friction_use for c in cells if c.level == 0.0} == {0.0}  # land: no drag
     assert all(c.friction_use > 0 for c in cells if c.level > 0.0)
