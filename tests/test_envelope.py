@@ -15,7 +15,7 @@ from warpwalk import load_controller
 from warpwalk.envelope import (IPM_BOUND_TOLERANCE, OUT_OF_REACH, SWITCH_RAMP, Cell, beyond_gait, envelope_grid, envelope_walks, friction_demand,
                                friction_use, gait_friction_demand, meets_target, out_of_reach, placement_spent, run_envelope)  # fmt: skip
 from warpwalk.commands import cli
-from warpwalk.commands.envelope import format_envelope, parse_liquids
+from warpwalk.commands.envelope import ENVELOPE_DEFAULTS, format_envelope, parse_liquids
 from warpwalk.envelope_plot import plot_envelope
 from warpwalk.liquid import LiquidSchedule, liquid_wrench, load_liquid
 from warpwalk.poses import standing_pose
@@ -38,6 +38,13 @@ def strict_json(text: str):
         raise ValueError(f"not strict JSON: {name}")
 
     return json.loads(text, parse_constant=refuse)
+
+
+def test_help_states_the_default_grid():
+    """`warpwalk envelope --help` gives the grid it walks by default (ENVELOPE_DEFAULTS), the seed-model pairs."""
+    text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["envelope"].format_help().split())
+    for key in ("speeds", "levels", "liquids"):
+        assert f"(default {ENVELOPE_DEFAULTS[key]}" in text
 
 
 def test_liquids_parse_presets_and_density_viscosity_pairs():

@@ -235,9 +235,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--speeds", metavar="V,V,...", help="desired sagittal speeds [m/s] (default 0.3,0.5,0.7,1.0)")
     v.add_argument("--levels", metavar="H,H,...", help="liquid levels [m] (default 0,0.25,0.5,0.75,1.0)")
     v.add_argument("--liquids", metavar="L,L,...",
-                   help="liquids: preset names (water, sea_water, brine, olive_oil, maple_syrup) or TOML files, and "
-                   "RHO:MU pairs (density [kg/m^3]:viscosity ratio to water's) (default "
-                   "water,sea_water,brine,920:3,1100:4,1300:2.5)")  # fmt: skip
+                   help="liquids: preset names (water, sea_water, brine, olive_oil, maple_syrup: the Reynolds drag "
+                   "model) or TOML files, and RHO:MU pairs (density [kg/m^3]:viscosity ratio to water's, the seed's "
+                   "drag model) (default 1000:1,1025:1.08,1200:1.9,920:3,1100:4,1300:2.5: water, sea water and brine "
+                   "in the seed's model, and three heavier liquids)")  # fmt: skip
     v.add_argument("--config", metavar="F", help="controller TOML (default: configs/controller/walk.toml)")
     v.add_argument("--params", metavar="F", help="parameter file (best/<run>.json): its parameters, controller "
                    "(unless --config), warm-up and swing mode; not its cell, liquid or duration")  # fmt: skip
