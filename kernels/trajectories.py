@@ -51,8 +51,8 @@ def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
     stay the sets').
     The spline is linear in its key values and the blend's weights sum to 1, so that is the blend
     plus (rule - the blended last key) times the last key's cardinal function.
-    Either way w.heavy and w.deep times the curves of the heavy- and deep-liquid offsets are added (the same
-    knot phases)."""
+    Either way w.heavy, w.deep and w.deep_heavy times the curves of the heavy-, deep- and deep-heavy-liquid
+    offsets are added (the same knot phases)."""
     n = ctrl.comp_knots[c]
     if ctrl.variant_count == 0:
         v = catmull_rom(phase, ctrl.knot_phase, ctrl.knot_value, w.row, c, n)
@@ -66,6 +66,8 @@ def curve(w: Walker, ctrl: ControllerArrays, c: int, phase: f64) -> f64:
         v = v + w.heavy * catmull_rom(phase, ctrl.knot_phase, ctrl.heavy_knot_value, 0, c, n)
     if w.deep > ZERO:
         v = v + w.deep * catmull_rom(phase, ctrl.knot_phase, ctrl.deep_knot_value, 0, c, n)
+    if w.deep_heavy > ZERO:
+        v = v + w.deep_heavy * catmull_rom(phase, ctrl.knot_phase, ctrl.deep_heavy_knot_value, 0, c, n)
     return v
 
 

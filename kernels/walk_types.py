@@ -90,11 +90,18 @@ class ControllerArrays:
     heavy_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
     heavy_factor_low: f64  # liquid drag factor (drag.py liquid_drag_factor) at and below which the weight is 0
     heavy_factor_high: f64  # ... at and above which it is 1 (both 0: no heavy-liquid set)
-    # deep-liquid set: offsets added to the scalars and knot values, weighted by deep_weight (walker.py)
+    # deep-liquid set: offsets added to the scalars and knot values, weighted by level_weight (walker.py)
     deep_params: wp.array(dtype=f64)  # offsets of the scalars, columns P_* (NUM_PARAMS,)
     deep_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
     deep_level_low: f64  # liquid level [m] at and below which the weight is 0
     deep_level_high: f64  # ... at and above which it is 1 (both 0: no deep-liquid set)
+    # deep-heavy-liquid set: offsets added after the deep set's, weighted by deep_heavy_weight (walker.py)
+    deep_heavy_params: wp.array(dtype=f64)  # offsets of the scalars, columns P_* (NUM_PARAMS,)
+    deep_heavy_knot_value: wp.array3d(dtype=f64)  # offsets of the knot values (1, nc, K)
+    deep_heavy_level_low: f64  # liquid level [m] at and below which its level weight is 0
+    deep_heavy_level_high: f64  # ... at and above which it is 1 (both 0: no deep-heavy-liquid set)
+    deep_heavy_speed_low: f64  # desired sagittal speed [m/s] up to which its speed weight is 1
+    deep_heavy_speed_high: f64  # ... from which it is 0
     # state combiner (SPEC 6.11): trajectory sets on a grid of desired speeds x liquid levels
     variant_count: int  # 0: no variants, the knot arrays above are used
     variant_speeds: wp.array(dtype=f64)  # increasing [m/s] (NS,)

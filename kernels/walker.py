@@ -41,7 +41,8 @@ class Walker:
     target_speed: wp.vec2d  # learned instantaneous targets (sagittal, coronal) [m/s]
     level: f64  # liquid level now [m]
     heavy: f64  # weight in [0, 1] of the heavy-liquid offsets on the scalars and curves (heavy_weight)
-    deep: f64  # weight in [0, 1] of the deep-liquid offsets on the scalars and curves (deep_weight)
+    deep: f64  # weight in [0, 1] of the deep-liquid offsets on the scalars and curves (level_weight)
+    deep_heavy: f64  # weight in [0, 1] of the deep-heavy-liquid offsets (deep_heavy_weight)
     g_eff: f64  # apparent gravity (weight minus buoyancy, per unit mass) [m/s^2]
     drag_accel: vec3  # averaged liquid drag per unit mass, world, horizontal [m/s^2]
     side: f64  # +1 if the swing leg is the left one
@@ -60,20 +61,36 @@ def heavy_weight(ctrl: ControllerArrays, liquid: wp.vec4d, drag_model: int) -> f
 
 
 @wp.func
-def deep_weight(ctrl: ControllerArrays, liquid: wp.vec4d) -> f64:
-    """Weight of the deep-liquid set in ``liquid`` = (level [m], density, viscosity, C_d): 0 without liquid
-    (level or density <= 0) or without a set, else the level mapped linearly from 0 at deep_level_low to 1 at
-    deep_level_high, clamped."""
-    if liquid[0] <= ZERO or liquid[1] <= ZERO or ctrl.deep_level_high <= ctrl.deep_level_low:
+def level_weight(liquid: wp.vec4d, low: f64, high: f64) -> f64:
+    """Weight of a level-weighted liquid set in ``liquid`` = (level [m], density, viscosity, C_d): 0 without
+    liquid (level or density <= 0) or without a set (high <= low), else the level mapped linearly from 0 at
+    ``low`` to 1 at ``high``, clamped."""
+    if liquid[0] <= ZERO or liquid[1] <= ZERO or high <= low:
         return ZERO
-    return wp.clamp((liquid[0] - ctrl.deep_level_low) / (ctrl.deep_level_high - ctrl.deep_level_low), ZERO, ONE)
+    return wp.clamp((liquid[0] - low) / (high - low), ZERO, ONE)
+
+
+@wp.func
+def deep_heavy_weight(ctrl: ControllerArrays, liquid: wp.vec4d, heavy: f64, speed: f64) -> f64:
+    """Weight of the deep-heavy-liquid set: the heavy set's weight ``heavy`` times its level weight (level_weight
+    over deep_heavy_level_low/high) times its speed weight, 1 up to a desired sagittal ``speed`` [m/s] of
+    deep_heavy_speed_low, 0 from deep_heavy_speed_high, linear between."""
+    level = level_weight(liquid, ctrl.deep_heavy_level_low, ctrl.deep_heavy_level_high)
+    if heavy <= ZERO or level <= ZERO:  # also without a set (level 0)
+        return ZERO
+    fade = wp.clamp((ctrl.deep_heavy_speed_high - speed) / (ctrl.deep_heavy_speed_high - ctrl.deep_heavy_speed_low), ZERO, ONE)
+    return heavy * level * fade
 
 
 @wp.func
 def param(w: Walker, ctrl: ControllerArrays, k: int) -> f64:
     """Controller scalar k (columns P_* of ControllerArrays.params) of candidate w.cid, plus w.heavy
-    times its heavy-liquid offset and w.deep times its deep-liquid offset."""
-    return ctrl.params[w.cid % ctrl.params.shape[0], k] + w.heavy * ctrl.heavy_params[k] + w.deep * ctrl.deep_params[k]
+    times its heavy-liquid offset, w.deep times its deep-liquid offset and w.deep_heavy times its
+    deep-heavy-liquid offset."""
+    v = ctrl.params[w.cid % ctrl.params.shape[0], k] + w.heavy * ctrl.heavy_params[k] + w.deep * ctrl.deep_params[k]
+    if w.deep_heavy > ZERO:
+        v = v + w.deep_heavy * ctrl.deep_heavy_params[k]
+    return v
 
 
 @wp.func
@@ -156,7 +173,7 @@ def make_walker(
     w.cid = cid
     w.level = liquid[0]
     w.heavy = heavy_weight(ctrl, liquid, drag_model)
-    w.deep = deep_weight(ctrl, liquid)
+    w.deep = level_weight(liquid, ctrl.deep_level_low, ctrl.deep_level_high)
     w.row = cid % ctrl.knot_phase.shape[0]
     w.origin = data.body_pos[cid, 0]
     com, com_vel = center_of_mass(cid, model, data, w.origin)
@@ -164,6 +181,7 @@ def make_walker(
     w.com_vel = com_vel
     w.char_rot = heading_of(data.body_rot[cid, 0])
     w.command = schedule_at(state.time[cid], cmd.knot_time, cmd.knot_value, cid % cmd.knot_time.shape[0])
+    w.deep_heavy = deep_heavy_weight(ctrl, liquid, w.heavy, w.command[0])
     w.v = wp.quat_rotate_inv(w.char_rot, com_vel)
     # liquid forces on the whole character: buoyancy now, drag averaged over about a step
     drag = vec3(ZERO, ZERO, ZERO)

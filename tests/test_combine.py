@@ -309,10 +309,12 @@ def test_the_shipped_combined_controller_walks_its_cells(paper_walks):
 
 def test_the_shipped_combined_controller_is_what_combine_writes_from_the_study(tmp_path):
     """paper_combined.toml is `warpwalk combine` of the committed sweeps at 0.3 and 0.7 m/s of the study on
-    the shipped default (docs/paper_study/sweeps), the default's deep-liquid set included."""
+    the shipped default (docs/paper_study/sweeps), the default's liquid sets included."""
     study = PAPER_COMBINED.parents[2] / "docs" / "paper_study" / "sweeps"
     out = tmp_path / "combined.toml"
     combine([study / "paper", study / "paper_deep"], out)
     written, shipped = load_controller_config(out), load_controller_config(PAPER_COMBINED)
-    assert shipped.deep_liquid is not None and shipped.deep_liquid == load_controller_config().deep_liquid
+    default = load_controller_config()
+    for key in ("heavy_liquid", "deep_liquid", "deep_heavy_liquid"):
+        assert getattr(shipped, key) is not None and getattr(shipped, key) == getattr(default, key)
     assert written == shipped

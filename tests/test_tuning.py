@@ -7,7 +7,7 @@ import pytest
 
 from support.controller_files import default_without_liquid_sets
 from warpwalk import tuning
-from warpwalk.controller import PARAM_NAMES
+from warpwalk.controller import PARAM_NAMES, default_controller_path
 from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from warpwalk.liquid import LiquidSchedule
@@ -62,7 +62,7 @@ def test_deep_set_folded_walks_as_the_set(model):
     """value_set: the deep set folded into the base and switched off walks as the set at full weight does
     (1 m of water, 1.5 s: the same to rounding), and the tuned vector starts at the set's values."""
     ctrl = load_controller(model)
-    folded = tuning.fold_deep_set(ctrl)
+    folded = tuning.fold_value_sets(ctrl)
     cfg = ctrl.config.deep_liquid
     for curve, values in cfg.knots.items():
         c = ctrl.curve_names.index(curve)
@@ -81,7 +81,7 @@ def test_deep_set_folded_walks_as_the_set(model):
 
 
 def test_deep_set_problem_checks(tmp_path):
-    with pytest.raises(UserError, match=r"problem.value_set: must be \"deep_liquid\", got 'heavy'"):
+    with pytest.raises(UserError, match=r"problem.value_set: must be one of 'deep_liquid', 'deep_heavy_liquid', got 'heavy'"):
         tuning.space({**DEEP, "value_set": "heavy"}, {})
     with pytest.raises(UserError, match="every level must be at least 0.8 m .* got 0.5"):
         tuning.space({**DEEP, "scenarios": [[0.7, 1.0], [0.7, 0.5]]}, {})
@@ -90,6 +90,55 @@ def test_deep_set_problem_checks(tmp_path):
     (tmp_path / "no_sets.toml").write_text(default_without_liquid_sets())
     with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_liquid\] set"):
         tuning.space({**DEEP, "controller": str(tmp_path / "no_sets.toml")}, {})
+
+
+def ctrl_sets_text(deep_heavy: bool = True) -> str:
+    """The default controller file's liquid sets (its last tables), without the deep-heavy set unless ``deep_heavy``."""
+    text = default_controller_path().read_text()
+    sets = "\n[deep_liquid]" + text.partition("\n[deep_liquid]")[2]
+    return sets if deep_heavy else sets.partition("\n[deep_heavy_liquid]")[0] + "\n"
+
+
+DEEP_HEAVY = {**DEEP, "scenarios": [[0.6, 1.0, 1100.0, 4.0], [0.5, 0.9, 1200.0, 1.9]], "value_set": "deep_heavy_liquid"}
+
+
+def test_deep_heavy_set_folded_walks_as_the_sets(model):
+    """value_set "deep_heavy_liquid": the heavy and deep-heavy sets folded walk as the default does in a deep
+    heavy liquid (0.6 m/s in 1 m of rho 1100 mu 4, 1.5 s: the same to rounding); the tuned vector starts at the set's own values."""
+    ctrl = load_controller(model)
+    folded = tuning.fold_value_sets(ctrl, "deep_heavy_liquid")
+    walk = dict(duration=1.5, fps=2.0, commands=CommandSchedule.make(speed=0.6),
+                liquid=LiquidSchedule.make(level=1.0, density=1100.0, viscosity=4.0))  # fmt: skip
+    rows = dict(knot_values=folded.knot_value[None], params=folded.params[None])
+    own = run_walks(model, ctrl, **walk).frames["q"][-1, 0]
+    same = run_walks(model, folded, **walk, **rows).frames["q"][-1, 0]
+    twice = run_walks(model, ctrl, **walk, **rows).frames["q"][-1, 0]  # the sets on top of their own values
+    deep = tuning.fold_value_sets(ctrl)  # the deep set folded: the heavy and deep-heavy sets still act, by their weights
+    deep_only = run_walks(model, deep, **walk, knot_values=deep.knot_value[None], params=deep.params[None]).frames["q"][-1, 0]
+    assert np.abs(same - own).max() < 1e-9 and np.abs(deep_only - own).max() < 1e-9
+    assert np.abs(twice - own).max() > 1e-3
+    params, knots = tuning.set_values(DEEP_HEAVY, tuning.space(DEEP_HEAVY, {})["x0"])
+    cfg = ctrl.config.deep_heavy_liquid
+    assert cfg.params and cfg.knots
+    for name, v in cfg.params.items():
+        assert params[name] == pytest.approx(v, abs=1e-12)
+    for curve, v in cfg.knots.items():
+        assert knots[curve] == pytest.approx(v, abs=1e-12)
+
+
+def test_deep_heavy_set_problem_checks(tmp_path):
+    with pytest.raises(UserError, match=r"every liquid's drag factor .* at least 2 .* got 1000:1"):
+        tuning.space({**DEEP_HEAVY, "scenarios": [[0.6, 1.0, 1100.0, 4.0], [0.6, 1.0]]}, {})
+    with pytest.raises(UserError, match=r"problem.manual_swing_scenarios: with value_set 'deep_heavy_liquid', every liquid's drag"):
+        tuning.space({**DEEP_HEAVY, "manual_swing_scenarios": [[0.6, 1.0]]}, {})
+    with pytest.raises(UserError, match="every level must be at least 0.8 m .* got 0.5"):
+        tuning.space({**DEEP_HEAVY, "scenarios": [[0.6, 0.5, 1100.0, 4.0]]}, {})
+    (tmp_path / "deep_only.toml").write_text(default_without_liquid_sets() + ctrl_sets_text(deep_heavy=False))
+    with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_heavy_liquid\] set"):
+        tuning.space({**DEEP_HEAVY, "controller": str(tmp_path / "deep_only.toml")}, {})
+    with pytest.raises(UserError, match=r"with value_set 'deep_heavy_liquid', every speed must be at most 0.65 m/s .* got 0.7"):
+        tuning.space({**DEEP_HEAVY, "scenarios": [[0.7, 1.0, 1100.0, 4.0]]}, {})
+    assert tuning.space({**DEEP_HEAVY, "scenarios": [[0.65, 1.0, 1000.0, 2.0]]}, {})  # factor 2, 0.65 m/s: full weight
 
 
 def test_manual_swing_scenarios_add_their_falls(monkeypatch):
@@ -118,9 +167,10 @@ def test_manual_swing_scenarios_add_their_falls(monkeypatch):
 
 
 def test_shipped_tuning_sweeps_check():
-    """Every configs/sweeps/tune_*.toml passes the objective's checks; tune_deep.toml tunes the deep set from its values."""
+    """Every configs/sweeps/tune_*.toml passes the objective's checks; tune_deep.toml and tune_deep_heavy.toml
+    tune their sets from their values."""
     files = sorted((Path(__file__).parents[1] / "configs" / "sweeps").glob("tune_*.toml"))
-    assert {f.stem for f in files} >= {"tune_default", "tune_heavy", "tune_deep"}
+    assert {f.stem for f in files} >= {"tune_default", "tune_heavy", "tune_deep", "tune_deep_heavy"}
     for f in files:
         problem = load_sweep(f).problem
         space = tuning.space(problem, {})

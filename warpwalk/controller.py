@@ -204,10 +204,29 @@ class DeepLiquidConfig:
         check_value_set(err, "level", self.level, self.params)
 
 
+@dataclass(frozen=True)
+class DeepHeavyLiquidConfig:
+    """A set of scalars and knot values for liquid that is both deep and heavy (warpwalk's addition to SPEC 6):
+    values that replace the heavy-liquid set's where the liquid is deep and the walk not fast, weighted by the
+    heavy set's weight times its own weight by the liquid level [m] (0 at and below level[0], 1 at and above
+    level[1], linear between, as the deep set's) times its weight by the desired sagittal speed (1 up to
+    speed[0], 0 from speed[1]); it needs the heavy and deep sets. The kernels add its weight x (set value - the value the base and the heavy set give at the
+    heavy set's full weight), after the deep set's: the deep set's offsets (the raised forearms) still add on
+    top."""
+
+    level: tuple[float, float]  # m
+    speed: tuple[float, float]  # m/s: the desired sagittal speed's weight, 1 up to speed[0], 0 from speed[1], linear between
+    params: dict[str, float] = field(default_factory=dict)  # scalar name (PARAM_NAMES) -> value
+    knots: dict[str, tuple[float, ...]] = field(default_factory=dict)  # curve name -> values at the base's knot phases
+
+    def check(self, err):
+        check_value_set(err, "level", self.level, self.params)
+        check_value_set(err, "speed", self.speed, {})
+
+
 def check_value_set(err, key: str, bounds: tuple[float, float], params: dict[str, float]):
-    """A heavy- or deep-liquid set's checks: its weight's ``bounds`` ``key`` = [low, high] and scalar names."""
-    lo, hi = bounds
-    if not 0 <= lo < hi:
+    """A liquid set's checks: its weight's ``bounds`` ``key`` = [low, high] and scalar names."""
+    if not 0 <= bounds[0] < bounds[1]:
         err(key, f"must be [low, high] with 0 <= low < high, got {list(bounds)}")
     for name in params:
         if name not in PARAM_NAMES:
@@ -289,8 +308,11 @@ class ControllerConfig:
     liquid: LiquidCompensationConfig = LiquidCompensationConfig()
     heavy_liquid: HeavyLiquidConfig | None = None
     deep_liquid: DeepLiquidConfig | None = None
+    deep_heavy_liquid: DeepHeavyLiquidConfig | None = None
 
     def check(self, err):
+        if self.deep_heavy_liquid is not None and (self.heavy_liquid is None or self.deep_liquid is None):
+            err("deep_heavy_liquid", "needs both a [heavy_liquid] and a [deep_liquid] set (it replaces the first's values where the second acts)")
         if self.step_time <= 0:
             err("step_time", f"must be > 0, got {self.step_time}")
         if self.warmup < 0:

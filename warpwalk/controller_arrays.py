@@ -216,21 +216,30 @@ def _curve_values(cfg: ControllerConfig, what: str, curve: str, knots, names, co
 
 
 def _value_set_arrays(cfg: ControllerConfig, names, params, value, count) -> dict:
-    """Heavy- and deep-liquid fields of ControllerArrays: each set's offsets from the base scalars and knot
-    values (zero where the set is silent, and everywhere without a set) and its weight's bounds."""
+    """Heavy-, deep- and deep-heavy-liquid fields of ControllerArrays: each set's offsets (zero where the set is
+    silent, and everywhere without a set) and their weights' bounds (the deep-heavy set's speed bounds too).
+    The heavy and deep sets' offsets are from the base values; the deep-heavy set's from the values the base
+    and the heavy set give where the heavy set's weight is 1."""
     out = {}
+    heavy_params, heavy_value = params, value  # the base with the heavy set's offsets, after its turn below
     for key, s, low, high, bounds in (("heavy", cfg.heavy_liquid, "factor_low", "factor_high", "drag_factor"),
-                                      ("deep", cfg.deep_liquid, "level_low", "level_high", "level")):  # fmt: skip
+                                      ("deep", cfg.deep_liquid, "level_low", "level_high", "level"),
+                                      ("deep_heavy", cfg.deep_heavy_liquid, "level_low", "level_high", "level")):  # fmt: skip
         dp, dv = np.zeros_like(params), np.zeros((1, *value.shape))
-        lo, hi = getattr(s, bounds) if s else (0.0, 0.0)
+        ref_params, ref_value = (heavy_params, heavy_value) if key == "deep_heavy" else (params, value)
         for name, v in (s.params.items() if s else ()):
             k = PARAM_NAMES.index(name)
-            dp[k] = v - params[k]
+            dp[k] = v - ref_params[k]
         for curve, knots in (s.knots.items() if s else ()):
             c = _curve_values(cfg, f"{key}_liquid.knots", curve, knots, names, count)
-            dv[0, c, : count[c]] = np.asarray(knots) - value[c, : count[c]]
+            dv[0, c, : count[c]] = np.asarray(knots) - ref_value[c, : count[c]]
+        if key == "heavy":
+            heavy_params, heavy_value = params + dp, value + dv[0]
+        lo, hi = getattr(s, bounds) if s else (0.0, 0.0)
         out |= {f"{key}_params": arr(dp, wp.float64), f"{key}_knot_value": wp.array(dv, dtype=wp.float64, device=DEVICE),
                 f"{key}_{low}": lo, f"{key}_{high}": hi}  # fmt: skip
+    s = cfg.deep_heavy_liquid
+    out["deep_heavy_speed_low"], out["deep_heavy_speed_high"] = s.speed if s else (0.0, 0.0)
     return out
 
 

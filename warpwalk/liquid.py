@@ -120,6 +120,12 @@ def liquid_arrays(schedules: list[LiquidSchedule]) -> LiquidArrays:
 NO_LIQUID = LiquidSchedule()
 
 
+def seed_drag_factor(density: float, viscosity: float, drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT) -> float:
+    """The seed drag model's drag factor of a liquid relative to the seed's water, rho mu C_d / 1000 kg/m^3 (the
+    host side of kernels/drag.py liquid_drag_factor: water 1, brine 2.28)."""
+    return density * viscosity * drag_coefficient / 1000.0
+
+
 def liquid_wrench(model, q, qd, level, density, viscosity, drag_coefficient=DEFAULT_DRAG_COEFFICIENT, drag_model="seed"):
     """Liquid forces on every body (SPEC sections 5, 5b and 9), batched.
 

@@ -23,7 +23,11 @@ term: a default that sweeps start from must not fall in their mode.
 ``problem["value_set"] = "deep_liquid"`` tunes the deep-liquid set instead of the base values:
 the vector is the set's values (the base's where the set is silent, plus the arms' curves it
 drives), walked with the set's weight at 1 (every scenario at or above its full-weight level);
-copy the values that differ from the base into ``[deep_liquid]``.
+copy the values that differ from the base into ``[deep_liquid]``. ``"deep_heavy_liquid"`` tunes the
+deep-heavy set the same way: the heavy and deep-heavy sets folded (the deep set's offsets still act), every
+scenario at or above the deep-heavy set's full-weight level, at most its full-weight speed, in a liquid at
+the heavy set's full weight (its drag factor at least the set's upper bound); the vector is then the
+``[deep_heavy_liquid]`` table's values (``set_values``).
 """
 
 from __future__ import annotations
@@ -31,11 +35,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import warp as wp
 
 from . import ranges
 from .controller import PARAM_NAMES
 from .errors import UserError
-from .liquid import LiquidSchedule
+from .liquid import LiquidSchedule, seed_drag_factor
 from .objective import check_problem_keys, problem_controller
 from .walk import CommandSchedule, run_walks
 
@@ -45,7 +50,7 @@ PROBLEM_KEYS = ("controller", "duration", "window", "scenarios", "speed_error_ca
 TUNED_PARAMS = (
     ("step_time", 0.45, 0.75),
     ("ipm.sagittal_factor", 0.8, 1.6),
-    ("ipm.coronal_factor", 0.9, 1.8),
+    ("ipm.coronal_factor", 0.7, 1.8),
     ("ipm.speed_shortening", 10.0, 80.0),
     ("virtual_force.sagittal_gain", 5.0, 60.0),
     ("virtual_force.coronal_position_gain", 5.0, 40.0),
@@ -60,13 +65,13 @@ TUNED_PARAMS = (
     ("liquid.drag_compensation", 0.0, 1.5),
     ("liquid.drag_feedforward", 0.0, 1.0),
     ("liquid.narrowing_drag", 0.0, 0.3),
-    ("liquid.pelvis_drag_pitch", 0.0, 2.0),
+    ("liquid.pelvis_drag_pitch", -1.0, 2.0),  # negative: the pelvis pitched forward by the drag (the deep-heavy set)
 )
 # (curve, lower, upper) for every knot value of the curve
 TUNED_CURVES = (
     ("root.x", -0.2, 0.3),
     ("pelvis_torso.x", -0.2, 0.4),
-    ("STANCE_Knee.x", -0.05, 0.5),
+    ("STANCE_Knee.x", -0.05, 0.7),
     ("SWING_Ankle.x", -1.0, 1.6),
     ("STANCE_Ankle.x", -0.5, 0.5),
     ("swing.height", 0.055, 0.3),
@@ -87,19 +92,29 @@ def _layout(ctrl, curves=TUNED_CURVES):
     return names, np.clip(np.array(x0), lo, hi), np.array(lo), np.array(hi)
 
 
-def fold_deep_set(ctrl):
-    """``ctrl`` with its deep-liquid set at full weight folded into the base values and the set off: walks
-    at or above the set's full-weight level are the same (to rounding) and per-candidate values are set values."""
+VALUE_SETS = ("deep_liquid", "deep_heavy_liquid")  # the sets problem["value_set"] may tune
+
+
+def fold_value_sets(ctrl, value_set: str = "deep_liquid"):
+    """``ctrl`` with the sets that act at ``value_set``'s full weight folded into the base values, their offsets
+    zeroed: "deep_liquid" folds the deep-liquid set; "deep_heavy_liquid" the heavy- and deep-heavy-liquid sets.
+    Walks where those sets' weights are 1 are the same (to rounding) and per-candidate values are the sets'
+    values; a set not folded acts as before, by its weight (the deep-heavy set under "deep_liquid", the deep
+    set under "deep_heavy_liquid")."""
     a = ctrl.arrays
-    knots = ctrl.knot_value + a.deep_knot_value.numpy()[0]
-    params = ctrl.params + a.deep_params.numpy()
+    keys = ("deep",) if value_set == "deep_liquid" else ("heavy", "deep_heavy")
+    knots = ctrl.knot_value + sum(getattr(a, f"{k}_knot_value").numpy()[0] for k in keys)
+    params = ctrl.params + sum(getattr(a, f"{k}_params").numpy() for k in keys)
     arrays = ctrl.candidates()
-    arrays.deep_level_low = arrays.deep_level_high = 0.0
+    for k in keys:  # offsets zeroed, weights kept for the sets left on
+        setattr(arrays, f"{k}_params", wp.zeros_like(getattr(a, f"{k}_params")))
+        setattr(arrays, f"{k}_knot_value", wp.zeros_like(getattr(a, f"{k}_knot_value")))
     return dataclasses.replace(ctrl, arrays=arrays, knot_value=knots, params=params)
 
 
 def tuned_controller(problem: dict):
-    """(model, controller, curves) that ``problem`` tunes: the file's controller, or (``value_set``) its deep set folded."""
+    """(model, controller, curves) that ``problem`` tunes: the file's controller, or (``value_set``) its sets
+    folded (fold_value_sets)."""
     check_problem_keys(problem, PROBLEM_KEYS)
     speed_error_cap(problem)
     if not _scenarios(problem):
@@ -115,17 +130,42 @@ def tuned_controller(problem: dict):
     value_set = problem.get("value_set")
     if value_set is None:
         return model, ctrl, TUNED_CURVES
-    if value_set != "deep_liquid":
-        raise UserError(f"problem.value_set: must be \"deep_liquid\", got {value_set!r}")
-    full = ctrl.arrays.deep_level_high
-    if full <= ctrl.arrays.deep_level_low:
-        raise UserError("problem.value_set: the controller has no [deep_liquid] set")
+    if value_set not in VALUE_SETS:
+        raise UserError(f"problem.value_set: must be one of {', '.join(map(repr, VALUE_SETS))}, got {value_set!r}")
+    a = ctrl.arrays
+    deep_heavy = value_set == "deep_heavy_liquid"
+    low, full = (a.deep_heavy_level_low, a.deep_heavy_level_high) if deep_heavy else (a.deep_level_low, a.deep_level_high)
+    if full <= low:
+        raise UserError(f"problem.value_set: the controller has no [{value_set}] set")
     for key in ("scenarios", "manual_swing_scenarios"):
-        shallow = [s for s in _scenarios(problem, key) if s[1] < full]
+        rows = _scenarios(problem, key)
+        shallow = [s for s in rows if s[1] < full]
         if shallow:
             raise UserError(f"problem.{key}: with value_set, every level must be at least {full:g} m "
-                            f"(the deep set's full weight), got {shallow[0][1]:g}")  # fmt: skip
-    return model, fold_deep_set(ctrl), TUNED_CURVES + DEEP_CURVES
+                            f"(the folded sets' full weight), got {shallow[0][1]:g}")  # fmt: skip
+        fast = [s for s in rows if s[0] > a.deep_heavy_speed_low]
+        if deep_heavy and fast:
+            raise UserError(f"problem.{key}: with value_set {value_set!r}, every speed must be at most "
+                            f"{a.deep_heavy_speed_low:g} m/s (the set's full weight), got {fast[0][0]:g}")  # fmt: skip
+        light = [s for s in rows if seed_drag_factor(s[2], s[3]) < a.heavy_factor_high]
+        if deep_heavy and light:
+            raise UserError(f"problem.{key}: with value_set {value_set!r}, every liquid's drag factor (density x "
+                            f"viscosity ratio / 1000) must be at least {a.heavy_factor_high:g} (the heavy set's full "
+                            f"weight), got {light[0][2]:g}:{light[0][3]:g}")  # fmt: skip
+    return model, fold_value_sets(ctrl, value_set), TUNED_CURVES + DEEP_CURVES
+
+
+def set_values(problem: dict, values) -> tuple[dict[str, float], dict[str, tuple[float, ...]]]:
+    """The params and knots of a tuned vector ``values`` of ``problem`` (with value_set: the set's table), every
+    tuned scalar and curve."""
+    _, ctrl, curves = tuned_controller(problem)
+    knots, params = ctrl.decode(_layout(ctrl, curves)[0], np.asarray(values, float)[None])
+    out_params = {n: float(params[0, PARAM_NAMES.index(n)]) for n, _, _ in TUNED_PARAMS}
+    out_knots = {}
+    for curve, _, _ in curves:
+        c = ctrl.curve_names.index(curve)
+        out_knots[curve] = tuple(float(v) for v in knots[0, c, : ctrl.knot_count[c]])
+    return out_params, out_knots
 
 
 SCENARIO_RANGES = (ranges.SPEED, ranges.LEVEL, ranges.DENSITY, ranges.VISCOSITY)

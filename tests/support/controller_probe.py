@@ -5,7 +5,7 @@ import warp as wp
 from warpwalk.kernels.controller import catmull_rom
 from warpwalk.kernels.drag import liquid_drag_factor
 from warpwalk.kernels.learning import end_of_step_learning
-from warpwalk.kernels.spatial import f64, quat, vec3
+from warpwalk.kernels.spatial import ZERO, f64, quat, vec3
 from warpwalk.kernels.step import begin_step
 from warpwalk.kernels.swing import drag_narrowing, leg_ik
 from warpwalk.kernels.torques import (
@@ -18,7 +18,7 @@ from warpwalk.kernels.torques import (
 from warpwalk.kernels.trajectories import compute_targets, curve
 from warpwalk.kernels.types import BallArrays, DataArrays, LiquidArrays, ModelArrays, StateArrays
 from warpwalk.kernels.walk_types import CommandArrays, ControllerArrays, ControllerDataArrays, ControllerStateArrays, MetricArrays
-from warpwalk.kernels.walker import Walker, deep_weight, heavy_weight, make_walker, param, set_stance
+from warpwalk.kernels.walker import Walker, deep_heavy_weight, heavy_weight, level_weight, make_walker, param, set_stance
 
 wp.set_module_options({"enable_backward": False})
 
@@ -54,21 +54,24 @@ def probe_controller_curve(
 @wp.kernel
 def probe_liquid_sets(
     ctrl: ControllerArrays, liquid: wp.array(dtype=wp.vec4d), drag_model: wp.array(dtype=int), k: int, c: int,
-    phase: wp.array(dtype=f64), factor: wp.array(dtype=f64), weight: wp.array(dtype=f64), deep: wp.array(dtype=f64),
-    value: wp.array(dtype=f64), curve_value: wp.array(dtype=f64),
+    phase: wp.array(dtype=f64), speed: wp.array(dtype=f64), factor: wp.array(dtype=f64), weight: wp.array(dtype=f64), deep: wp.array(dtype=f64),
+    deep_heavy: wp.array(dtype=f64), value: wp.array(dtype=f64), curve_value: wp.array(dtype=f64),
 ):  # fmt: skip
-    """For each (liquid, drag model, phase): liquid_drag_factor, heavy_weight, deep_weight, scalar k (param)
-    and curve c at the phase, with the desired speed 0."""
+    """For each (liquid, drag model, phase): liquid_drag_factor, the heavy, deep and deep-heavy sets' weights
+    (as make_walker), scalar k (param) and curve c at the phase, at the desired sagittal speed."""
     i = wp.tid()
     w = Walker()
     w.cid = 0
     w.row = 0
     w.level = liquid[i][0]
     w.heavy = heavy_weight(ctrl, liquid[i], drag_model[i])
-    w.deep = deep_weight(ctrl, liquid[i])
+    w.deep = level_weight(liquid[i], ctrl.deep_level_low, ctrl.deep_level_high)
+    w.command = wp.vec4d(speed[i], ZERO, ZERO, ZERO)
+    w.deep_heavy = deep_heavy_weight(ctrl, liquid[i], w.heavy, speed[i])
     factor[i] = liquid_drag_factor(liquid[i], drag_model[i])
     weight[i] = w.heavy
     deep[i] = w.deep
+    deep_heavy[i] = w.deep_heavy
     value[i] = param(w, ctrl, k)
     curve_value[i] = curve(w, ctrl, c, phase[i])
 
