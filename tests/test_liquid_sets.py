@@ -1,6 +1,6 @@
 """The heavy-, deep- and deep-heavy-liquid sets of a controller (warpwalk/controller.py HeavyLiquidConfig,
 DeepLiquidConfig, DeepHeavyLiquidConfig): the liquid's drag factor, the sets' weights (by drag factor, by level,
-by their product) and the scalars and curves they shift,
+by the heavy set's weight x level x desired speed) and the scalars and curves they shift,
 against numpy; their config errors; without them nothing moves."""
 
 import math

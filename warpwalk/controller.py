@@ -312,7 +312,7 @@ class ControllerConfig:
 
     def check(self, err):
         if self.deep_heavy_liquid is not None and (self.heavy_liquid is None or self.deep_liquid is None):
-            err("deep_heavy_liquid", "needs both a [heavy_liquid] and a [deep_liquid] set (it replaces the first's values where the second acts)")
+            err("deep_heavy_liquid", "needs both a [heavy_liquid] and a [deep_liquid] set (its values replace the heavy set's in deep liquid)")
         if self.step_time <= 0:
             err("step_time", f"must be > 0, got {self.step_time}")
         if self.warmup < 0:
