@@ -136,9 +136,9 @@ def test_deep_heavy_set_problem_checks(tmp_path):
     (tmp_path / "deep_only.toml").write_text(default_without_liquid_sets() + ctrl_sets_text(deep_heavy=False))
     with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_heavy_liquid\] set"):
         tuning.space({**DEEP_HEAVY, "controller": str(tmp_path / "deep_only.toml")}, {})
-    with pytest.raises(UserError, match=r"with value_set 'deep_heavy_liquid', every speed must be at most 0.65 m/s .* got 0.7"):
-        tuning.space({**DEEP_HEAVY, "scenarios": [[0.7, 1.0, 1100.0, 4.0]]}, {})
-    assert tuning.space({**DEEP_HEAVY, "scenarios": [[0.65, 1.0, 1000.0, 2.0]]}, {})  # factor 2, 0.65 m/s: full weight
+    with pytest.raises(UserError, match=r"with value_set 'deep_heavy_liquid', every speed must be at most 0.75 m/s .* got 0.8"):
+        tuning.space({**DEEP_HEAVY, "scenarios": [[0.8, 1.0, 1100.0, 4.0]]}, {})
+    assert tuning.space({**DEEP_HEAVY, "scenarios": [[0.75, 1.0, 1000.0, 2.0]]}, {})  # factor 2, 0.75 m/s: full weight
 
 
 def test_manual_swing_scenarios_add_their_falls(monkeypatch):
