@@ -13,7 +13,7 @@ import pytest
 from warpwalk.balls import BallThrows
 from warpwalk.controller_arrays import load_controller
 from warpwalk.liquid import LiquidSchedule, load_liquid
-from warpwalk.walk import CommandSchedule, run_walks
+from warpwalk.walk import NO_BALLS, CommandSchedule, run_walks, start_walks
 
 LAND_SPEEDS = (0.3, 0.5, 0.7, 1.0)
 GRID = list(itertools.product((0.3, 0.5, 0.7), (0.0, 0.25, 0.5, 0.75, 1.0)))  # (speed m/s, level m)
@@ -140,6 +140,29 @@ def test_liquid_changes_no_fall_and_speed_tracked_within_10_steps(changes, name)
     desired = cmds.at(t)[0]
     v = _window_speed(changes, i, t, t_end)
     assert abs(v - desired) < 0.05 * desired, f"{v:.3f} m/s vs {desired}"
+
+
+# starts from standing where the deep-heavy-liquid set acts: (speed m/s, level m, density kg/m^3, viscosity ratio)
+DEEP_HEAVY_STARTS = ((0.6, 0.75, 1100.0, 4.0), (0.5, 1.0, 1100.0, 4.0), (0.7, 0.75, 1300.0, 2.5), (0.3, 0.9, 920.0, 3.0))
+
+
+def test_deep_heavy_starts_do_not_drift_back(model, ctrl):
+    """From standing in deep heavy liquids (the deep-heavy set at its full weight, or its level's 0.8) the pelvis
+    stays within 0.1 m behind where it started over the first 6 s, sampled every 0.25 s, and ends ahead of it
+    (measured 2026-12-25: at most 0.056 m behind; with the set's first values 0.21 m, with a retune not kept 0.58 m).
+    The heading is 0, so forward is world +z."""
+    liquids = [LiquidSchedule.make("seed", level=h, density=rho, viscosity=mu) for _, h, rho, mu in DEEP_HEAVY_STARTS]
+    commands = [CommandSchedule.make(speed=v) for v, *_ in DEEP_HEAVY_STARTS]
+    buf = start_walks(model, ctrl, commands, liquids, [NO_BALLS] * len(liquids), warmup=2.5)
+    start = buf.data.body_pos.numpy()[:, 0, 2].copy()
+    ahead = []
+    for _ in range(24):
+        buf.advance(round(0.25 / model.timestep))
+        ahead.append(buf.data.body_pos.numpy()[:, 0, 2] - start)
+    ahead = np.array(ahead)
+    assert not buf.cs.fallen.numpy().any()
+    assert ahead.min() > -0.1, f"the pelvis {-ahead.min(0)} m behind its start"
+    assert np.all(ahead[-1] > 0.05)
 
 
 @pytest.mark.parametrize("level", [0.0, 0.5])
