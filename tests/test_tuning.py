@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support.controller_files import default_without_liquid_sets
+from support.controller_files import default_liquid_sets, default_without_liquid_sets
 from warpwalk import tuning
-from warpwalk.controller import PARAM_NAMES, default_controller_path
+from warpwalk.controller import PARAM_NAMES
 from warpwalk.controller_arrays import load_controller
 from warpwalk.errors import UserError
 from warpwalk.liquid import LiquidSchedule
@@ -92,13 +92,6 @@ def test_deep_set_problem_checks(tmp_path):
         tuning.space({**DEEP, "controller": str(tmp_path / "no_sets.toml")}, {})
 
 
-def ctrl_sets_text(deep_heavy: bool = True) -> str:
-    """The default controller file's liquid sets (its last tables), without the deep-heavy set unless ``deep_heavy``."""
-    text = default_controller_path().read_text()
-    sets = "\n[deep_liquid]" + text.partition("\n[deep_liquid]")[2]
-    return sets if deep_heavy else sets.partition("\n[deep_heavy_liquid]")[0] + "\n"
-
-
 DEEP_HEAVY = {**DEEP, "scenarios": [[0.6, 1.0, 1100.0, 4.0], [0.5, 0.9, 1200.0, 1.9]], "value_set": "deep_heavy_liquid"}
 
 
@@ -133,7 +126,7 @@ def test_deep_heavy_set_problem_checks(tmp_path):
         tuning.space({**DEEP_HEAVY, "manual_swing_scenarios": [[0.6, 1.0]]}, {})
     with pytest.raises(UserError, match="every level must be at least 0.8 m .* got 0.5"):
         tuning.space({**DEEP_HEAVY, "scenarios": [[0.6, 0.5, 1100.0, 4.0]]}, {})
-    (tmp_path / "deep_only.toml").write_text(default_without_liquid_sets() + ctrl_sets_text(deep_heavy=False))
+    (tmp_path / "deep_only.toml").write_text(default_without_liquid_sets() + default_liquid_sets(deep_heavy=False))
     with pytest.raises(UserError, match=r"problem.value_set: the controller has no \[deep_heavy_liquid\] set"):
         tuning.space({**DEEP_HEAVY, "controller": str(tmp_path / "deep_only.toml")}, {})
     with pytest.raises(UserError, match=r"with value_set 'deep_heavy_liquid', every speed must be at most 0.75 m/s .* got 0.8"):

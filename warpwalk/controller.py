@@ -210,9 +210,9 @@ class DeepHeavyLiquidConfig:
     values that replace the heavy-liquid set's where the liquid is deep and the walk not fast, weighted by the
     heavy set's weight times its own weight by the liquid level [m] (0 at and below level[0], 1 at and above
     level[1], linear between, as the deep set's) times its weight by the desired sagittal speed (1 up to
-    speed[0], 0 from speed[1]); it needs the heavy and deep sets. The kernels add its weight x (set value - the value the base and the heavy set give at the
-    heavy set's full weight), after the deep set's: the deep set's offsets (the raised forearms) still add on
-    top."""
+    speed[0], 0 from speed[1]); it needs the heavy and deep sets. The kernels add its weight x (set value - the
+    value the base and the heavy set give at the heavy set's full weight), after the deep set's: the deep set's
+    offsets (the raised forearms) still add on top."""
 
     level: tuple[float, float]  # m
     speed: tuple[float, float]  # m/s: the desired sagittal speed's weight, 1 up to speed[0], 0 from speed[1], linear between

@@ -22,6 +22,7 @@ import warp as wp
 from . import tomlconfig
 from .errors import UserError
 from .kernels.codes import DragModel, by_name
+from .kernels.drag import SEED_WATER_DENSITY
 from .kernels.types import LiquidArrays
 from .runtime import DEVICE
 from .schedule import Knots, Schedule, distinct, schedule_arrays
@@ -123,7 +124,7 @@ NO_LIQUID = LiquidSchedule()
 def seed_drag_factor(density: float, viscosity: float, drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT) -> float:
     """The seed drag model's drag factor of a liquid relative to the seed's water, rho mu C_d / 1000 kg/m^3 (the
     host side of kernels/drag.py liquid_drag_factor: water 1, brine 2.28)."""
-    return density * viscosity * drag_coefficient / 1000.0
+    return density * viscosity * drag_coefficient / float(SEED_WATER_DENSITY)
 
 
 def liquid_wrench(model, q, qd, level, density, viscosity, drag_coefficient=DEFAULT_DRAG_COEFFICIENT, drag_model="seed"):

@@ -143,12 +143,14 @@ def tuned_controller(problem: dict):
         if shallow:
             raise UserError(f"problem.{key}: with value_set, every level must be at least {full:g} m "
                             f"(the folded sets' full weight), got {shallow[0][1]:g}")  # fmt: skip
+        if not deep_heavy:
+            continue
         fast = [s for s in rows if s[0] > a.deep_heavy_speed_low]
-        if deep_heavy and fast:
+        if fast:
             raise UserError(f"problem.{key}: with value_set {value_set!r}, every speed must be at most "
                             f"{a.deep_heavy_speed_low:g} m/s (the set's full weight), got {fast[0][0]:g}")  # fmt: skip
         light = [s for s in rows if seed_drag_factor(s[2], s[3]) < a.heavy_factor_high]
-        if deep_heavy and light:
+        if light:
             raise UserError(f"problem.{key}: with value_set {value_set!r}, every liquid's drag factor (density x "
                             f"viscosity ratio / 1000) must be at least {a.heavy_factor_high:g} (the heavy set's full "
                             f"weight), got {light[0][2]:g}:{light[0][3]:g}")  # fmt: skip

@@ -14,3 +14,10 @@ def default_without_liquid_sets() -> str:
         "walk.toml: [deep_liquid], [heavy_liquid] then [deep_heavy_liquid] must be its last tables"
     )
     return base
+
+
+def default_liquid_sets(deep_heavy: bool = True) -> str:
+    """The default controller file's liquid sets (its last tables, as default_without_liquid_sets cuts them),
+    without the deep-heavy set unless ``deep_heavy``."""
+    sets = "\n[deep_liquid]" + default_controller_path().read_text().partition("\n[deep_liquid]")[2]
+    return sets if deep_heavy else sets.partition("\n[deep_heavy_liquid]")[0] + "\n"
